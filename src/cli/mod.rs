@@ -5,6 +5,7 @@
 //! SIGINT/SIGTERM (the tables are consistent; rerun to finish).
 
 mod irregularity;
+mod plot;
 mod receptance;
 mod study;
 
@@ -41,6 +42,9 @@ pub enum Command {
     /// measured profile: writes the rail profiles as Parquet and plots them with their
     /// Welch PSD against the target spectrum.
     Irregularity(irregularity::IrregularityArgs),
+    /// Draw the figures of a finished study (receptances; maxima against the varied
+    /// parameter, time histories and PSDs) from its tables and logs, as SVG and PNG.
+    Plot(plot::PlotArgs),
 }
 
 /// Arguments of `ballast params`.
@@ -82,6 +86,7 @@ pub fn run(cli: Cli) -> Result<i32, CliError> {
         Command::Receptance(a) => receptance::run_receptance(a).map(|()| 0),
         Command::Matrices(a) => receptance::run_matrices(a).map(|()| 0),
         Command::Irregularity(a) => irregularity::run_irregularity(a).map(|()| 0),
+        Command::Plot(a) => plot::run_plot(a).map(|()| 0),
         Command::Params(a) => {
             let p = load_params(a.params.as_deref())?;
             print!("{}", p.to_toml_string());

@@ -103,6 +103,59 @@ pub enum PlotError {
     },
 }
 
+/// Which image files the plot functions write.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Formats {
+    /// Write `<stem>.svg`.
+    pub svg: bool,
+    /// Write `<stem>.png`.
+    pub png: bool,
+}
+
+impl Formats {
+    /// SVG and PNG.
+    pub const ALL: Formats = Formats {
+        svg: true,
+        png: true,
+    };
+}
+
+impl Default for Formats {
+    fn default() -> Self {
+        Formats::ALL
+    }
+}
+
+/// Options of [`line_plot_with`] and [`bar_plot`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct PlotOptions {
+    /// The files to write (default both).
+    pub formats: Formats,
+    /// Mark every data point with a dot, not only isolated ones, and leave a margin left
+    /// and right of the data (for sparse data such as one value per case).
+    pub markers: bool,
+}
+
+/// One group of bars of [`bar_plot`]: a value per category.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BarSeries {
+    /// Legend entry; a single series with an empty name gets no legend.
+    pub name: String,
+    /// One value per category (same length as the categories); non-finite values get no bar.
+    pub values: Vec<f64>,
+}
+
+/// Title and axis labels of a [`bar_plot`].
+#[derive(Debug, Clone, Copy)]
+pub struct BarSpec<'a> {
+    /// Title above the plot; empty for none.
+    pub title: &'a str,
+    /// Label of the category axis (horizontal); empty for none.
+    pub x_label: &'a str,
+    /// Label of the value axis (vertical, linear, including 0).
+    pub y_label: &'a str,
+}
+
 /// Writes `<stem>.svg` and `<stem>.png` (both [`WIDTH`] × [`HEIGHT`]), with `series` overlaid
 /// in distinct colours and a legend; returns the two paths `[svg, png]`.
 ///
@@ -120,6 +173,24 @@ pub fn line_plot(
     spec: &PlotSpec,
     series: &[Series],
 ) -> Result<[PathBuf; 2], PlotError> {
+    let paths = line_plot_with(stem, spec, series, &PlotOptions::default())?;
+    let [svg, png]: [PathBuf; 2] = paths
+        .try_into()
+        .expect("both formats are written by default");
+    Ok([svg, png])
+}
+
+/// [`line_plot`] with options: only the [`Formats`] asked for (the paths written, in the
+/// order SVG, PNG; none if no format is selected), optionally with a marker on every point.
+///
+/// # Errors
+/// As for [`line_plot`].
+pub fn line_plot_with(
+    stem: &Path,
+    spec: &PlotSpec,
+    series: &[Series],
+    opts: &PlotOptions,
+) -> Result<Vec<PathBuf>, PlotError> {
     for s in series {
         if s.x.len() != s.y.len() {
             return Err(PlotError::LengthMismatch {
@@ -129,58 +200,112 @@ pub fn line_plot(
             });
         }
     }
+    let layout = Layout::new(spec, series, opts.markers);
+    let figure = LineFigure {
+        spec,
+        series,
+        layout: &layout,
+        markers: opts.markers,
+    };
+    write_images(stem, opts.formats, &figure)
+}
+
+/// Writes a bar chart: one group of bars per category (labelled under the axis), one bar per
+/// [`BarSeries`] in each group, in distinct colours, with the value written above each bar
+/// when there are at most 40 bars; the value axis is linear and includes 0. Files and
+/// formats as for [`line_plot_with`] (`opts.markers` is ignored).
+///
+/// # Errors
+/// [`PlotError::LengthMismatch`] if a series does not have one value per category (`x_len`
+/// is the number of categories); otherwise as for [`line_plot`].
+pub fn bar_plot(
+    stem: &Path,
+    spec: &BarSpec,
+    categories: &[String],
+    series: &[BarSeries],
+    opts: &PlotOptions,
+) -> Result<Vec<PathBuf>, PlotError> {
+    for s in series {
+        if s.values.len() != categories.len() {
+            return Err(PlotError::LengthMismatch {
+                name: s.name.clone(),
+                x_len: categories.len(),
+                y_len: s.values.len(),
+            });
+        }
+    }
+    let figure = BarFigure::new(spec, categories, series);
+    write_images(stem, opts.formats, &figure)
+}
+
+/// A figure that can be drawn on any plotters backend.
+trait Figure {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+    ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>>;
+}
+
+/// Renders `figure` into `<stem>.svg` and/or `<stem>.png`, each written atomically.
+fn write_images(
+    stem: &Path,
+    formats: Formats,
+    figure: &impl Figure,
+) -> Result<Vec<PathBuf>, PlotError> {
     ensure_font()?;
+    let mut written = Vec::new();
     let svg_path = with_suffix(stem, ".svg");
     let png_path = with_suffix(stem, ".png");
-    let layout = Layout::new(spec, series);
 
-    // SVG: render to a string, then write atomically.
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (WIDTH, HEIGHT)).into_drawing_area();
-        render(&root, spec, series, &layout)
-            .and_then(|()| root.present())
-            .map_err(|e| drawing_error(&svg_path, e))?;
+    if formats.svg {
+        // SVG: render to a string, then write atomically.
+        let mut svg = String::new();
+        {
+            let root = SVGBackend::with_string(&mut svg, (WIDTH, HEIGHT)).into_drawing_area();
+            figure
+                .draw(&root)
+                .and_then(|()| root.present())
+                .map_err(|e| drawing_error(&svg_path, e))?;
+        }
+        write_bytes_atomic(&svg_path, svg.as_bytes()).map_err(|e| io_error(&svg_path, e))?;
+        written.push(svg_path.clone());
     }
-    write_bytes_atomic(&svg_path, svg.as_bytes()).map_err(|e| io_error(&svg_path, e))?;
 
-    // PNG: plotters encodes straight to a path (the format follows the extension), so render
-    // to a temporary `.png` next to the target and rename it.
-    let io_png = |e| io_error(&png_path, e);
-    let dir = match png_path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
-    fs::create_dir_all(dir).map_err(io_png)?;
-    let mut prefix = OsString::from(".");
-    prefix.push(png_path.file_name().unwrap_or_default());
-    prefix.push(".");
-    let tmp = tempfile::Builder::new()
-        .prefix(&prefix)
-        .suffix(".png")
-        .tempfile_in(dir)
-        .map_err(io_png)?;
-    {
-        let root = BitMapBackend::new(tmp.path(), (WIDTH, HEIGHT)).into_drawing_area();
-        render(&root, spec, series, &layout)
-            .and_then(|()| root.present())
-            .map_err(|e| drawing_error(&png_path, e))?;
+    if formats.png {
+        // PNG: plotters encodes straight to a path (the format follows the extension), so
+        // render to a temporary `.png` next to the target and rename it.
+        let io_png = |e| io_error(&png_path, e);
+        let dir = match png_path.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p,
+            _ => Path::new("."),
+        };
+        fs::create_dir_all(dir).map_err(io_png)?;
+        let mut prefix = OsString::from(".");
+        prefix.push(png_path.file_name().unwrap_or_default());
+        prefix.push(".");
+        let mut builder = tempfile::Builder::new();
+        builder.prefix(&prefix).suffix(".png");
+        #[cfg(unix)]
+        {
+            // Like File::create (and the SVG): 0666 less the umask, applied by the OS.
+            use std::os::unix::fs::PermissionsExt;
+            builder.permissions(fs::Permissions::from_mode(0o666));
+        }
+        let tmp = builder.tempfile_in(dir).map_err(io_png)?;
+        {
+            let root = BitMapBackend::new(tmp.path(), (WIDTH, HEIGHT)).into_drawing_area();
+            figure
+                .draw(&root)
+                .and_then(|()| root.present())
+                .map_err(|e| drawing_error(&png_path, e))?;
+        }
+        File::open(tmp.path())
+            .and_then(|f| f.sync_all())
+            .map_err(io_png)?;
+        tmp.persist(&png_path).map_err(|e| io_png(e.error))?;
+        written.push(png_path);
     }
-    File::open(tmp.path())
-        .and_then(|f| f.sync_all())
-        .map_err(io_png)?;
-    #[cfg(unix)]
-    {
-        // NamedTempFile is created 0600; give the image the usual permissions.
-        use std::os::unix::fs::PermissionsExt;
-        let mode = fs::metadata(&svg_path)
-            .map(|m| m.permissions().mode())
-            .unwrap_or(0o644);
-        fs::set_permissions(tmp.path(), fs::Permissions::from_mode(mode)).map_err(io_png)?;
-    }
-    tmp.persist(&png_path).map_err(|e| io_png(e.error))?;
-
-    Ok([svg_path, png_path])
+    Ok(written)
 }
 
 fn with_suffix(stem: &Path, suffix: &str) -> PathBuf {
@@ -244,7 +369,9 @@ struct Layout {
 }
 
 impl Layout {
-    fn new(spec: &PlotSpec, series: &[Series]) -> Self {
+    /// `pad_x`: leave a margin left and right of the data too (so that markers at the ends
+    /// are drawn whole).
+    fn new(spec: &PlotSpec, series: &[Series], pad_x: bool) -> Self {
         let ok_x = |v: f64| v.is_finite() && (spec.x_scale == Scale::Linear || v > 0.0);
         let ok_y = |v: f64| v.is_finite() && (spec.y_scale == Scale::Linear || v > 0.0);
         let runs: Vec<Vec<Vec<(f64, f64)>>> = series
@@ -274,7 +401,7 @@ impl Layout {
                     Some((lo, hi)) => Some((lo.min(v), hi.max(v))),
                 })
         };
-        let x = Axis::new(bounds(|p| p.0), spec.x_scale, false, 9);
+        let x = Axis::new(bounds(|p| p.0), spec.x_scale, pad_x, 9);
         let y = Axis::new(bounds(|p| p.1), spec.y_scale, true, 8);
         let legend = legend_position(&x, &y, &runs, series.len());
         Layout { x, y, legend, runs }
@@ -321,11 +448,29 @@ fn legend_position(
     order.into_iter().nth(best).unwrap_or(UpperRight)
 }
 
+/// A line plot ready to draw.
+struct LineFigure<'a> {
+    spec: &'a PlotSpec<'a>,
+    series: &'a [Series],
+    layout: &'a Layout,
+    markers: bool,
+}
+
+impl Figure for LineFigure<'_> {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+    ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+        render(root, self.spec, self.series, self.layout, self.markers)
+    }
+}
+
 fn render<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     spec: &PlotSpec,
     series: &[Series],
     layout: &Layout,
+    markers: bool,
 ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     root.fill(&WHITE)?;
     let label_font = (FONT_FAMILY, 22).into_font();
@@ -379,6 +524,9 @@ fn render<DB: DrawingBackend>(
                     run.clone(),
                     c.stroke_width(2),
                 )))?;
+                if markers {
+                    chart.draw_series(run.iter().map(|&p| Circle::new(p, 4, c.filled())))?;
+                }
             }
         }
     }
@@ -394,6 +542,229 @@ fn render<DB: DrawingBackend>(
             .draw()?;
     }
     Ok(())
+}
+
+/// A bar chart ready to draw: categories at `i + 0.5` on a linear x axis over `0..n`.
+struct BarFigure<'a> {
+    spec: &'a BarSpec<'a>,
+    categories: &'a [String],
+    series: &'a [BarSeries],
+    x: Axis,
+    y: Axis,
+    legend: SeriesLabelPosition,
+}
+
+/// Fraction of a category's width taken by its group of bars.
+const BAR_GROUP_WIDTH: f64 = 0.8;
+/// Most bars that get their value written above them.
+const MAX_VALUE_LABELS: usize = 40;
+
+impl<'a> BarFigure<'a> {
+    fn new(spec: &'a BarSpec<'a>, categories: &'a [String], series: &'a [BarSeries]) -> Self {
+        let n = categories.len().max(1);
+        let x = Axis {
+            lo: 0.0,
+            hi: n as f64,
+            log: false,
+            major: (0..categories.len()).map(|i| i as f64 + 0.5).collect(),
+            minor: vec![],
+            labels: Labels::Fixed(0),
+        };
+        let (mut lo, mut hi) = series
+            .iter()
+            .flat_map(|s| s.values.iter().copied())
+            .filter(|v| v.is_finite())
+            .fold((0.0f64, 0.0f64), |(lo, hi), v| (lo.min(v), hi.max(v)));
+        if hi - lo <= 0.0 {
+            hi = 1.0;
+        }
+        // Room for the value labels (and the legend) above the bars.
+        let d = hi - lo;
+        let legend_rows = if show_bar_legend(series) {
+            series.len()
+        } else {
+            0
+        };
+        hi += d * (0.08 + 0.07 * legend_rows as f64).min(0.6);
+        if lo < 0.0 {
+            lo -= 0.08 * d;
+        }
+        let y = linear_axis(lo, hi, 8);
+        // Each bar as a vertical segment, for choosing the legend's corner.
+        let runs: Vec<Vec<Vec<(f64, f64)>>> = (0..series.len())
+            .map(|j| {
+                series[j]
+                    .values
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, v)| v.is_finite())
+                    .map(|(i, &v)| {
+                        let (x0, x1) = bar_extent(i, j, series.len());
+                        let xc = 0.5 * (x0 + x1);
+                        vec![(xc, 0.0), (xc, v)]
+                    })
+                    .collect()
+            })
+            .collect();
+        let legend = legend_position(&x, &y, &runs, series.len());
+        BarFigure {
+            spec,
+            categories,
+            series,
+            x,
+            y,
+            legend,
+        }
+    }
+}
+
+fn show_bar_legend(series: &[BarSeries]) -> bool {
+    series.len() > 1 || series.iter().any(|s| !s.name.is_empty())
+}
+
+/// Horizontal extent of bar `j` of `m` in category `i`.
+fn bar_extent(i: usize, j: usize, m: usize) -> (f64, f64) {
+    let w = BAR_GROUP_WIDTH / m.max(1) as f64;
+    let x0 = i as f64 + 0.5 * (1.0 - BAR_GROUP_WIDTH) + j as f64 * w;
+    (x0 + 0.04 * w, x0 + 0.96 * w)
+}
+
+/// `v` with three significant digits: `81200`, `0.00123`, `1.23×10⁻⁵`.
+fn bar_value_label(v: f64) -> String {
+    if v == 0.0 {
+        return "0".to_owned();
+    }
+    let a = v.abs();
+    if (1e-3..1e6).contains(&a) {
+        let k = a.log10().floor() as i32;
+        let decimals = (2 - k).max(0) as usize;
+        let rounded = if k >= 3 {
+            let q = 10f64.powi(k - 2);
+            (v / q).round() * q
+        } else {
+            v
+        };
+        format!("{rounded:.decimals$}")
+    } else {
+        let s = format!("{v:.2e}");
+        let (m, e) = s.split_once('e').unwrap_or((&s, "0"));
+        format!("{m}×10{}", superscript(e))
+    }
+}
+
+impl Figure for BarFigure<'_> {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+    ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+        use plotters::style::text_anchor::{HPos, Pos, VPos};
+        root.fill(&WHITE)?;
+        let y_label_chars = self
+            .y
+            .major
+            .iter()
+            .map(|&v| self.y.label(v).chars().count())
+            .max()
+            .unwrap_or(1);
+        let n = self.categories.len();
+        let category_font = (FONT_FAMILY, if n > 8 { 16 } else { 22 }).into_font();
+        let label_font = (FONT_FAMILY, 22).into_font();
+
+        let mut builder = ChartBuilder::on(root);
+        builder
+            .margin(20)
+            .margin_right(40)
+            .x_label_area_size(75)
+            .y_label_area_size(55 + 13 * y_label_chars as u32);
+        if !self.spec.title.is_empty() {
+            builder.caption(self.spec.title, (FONT_FAMILY, 30));
+        }
+        let mut chart = builder.build_cartesian_2d(self.x.clone(), self.y.clone())?;
+        let x_fmt = |v: &f64| {
+            let i = v.floor();
+            if i >= 0.0 && (i as usize) < n {
+                self.categories[i as usize].clone()
+            } else {
+                String::new()
+            }
+        };
+        let y_fmt = |v: &f64| self.y.label(*v);
+        chart
+            .configure_mesh()
+            .disable_x_mesh()
+            .x_desc(self.spec.x_label)
+            .y_desc(self.spec.y_label)
+            .axis_desc_style((FONT_FAMILY, 24))
+            .x_label_style(category_font)
+            .y_label_style(label_font.clone())
+            .x_label_formatter(&x_fmt)
+            .y_label_formatter(&y_fmt)
+            .bold_line_style(RGBColor(200, 200, 200).stroke_width(1))
+            .light_line_style(RGBColor(236, 236, 236).stroke_width(1))
+            .axis_style(BLACK.stroke_width(1))
+            .set_all_tick_mark_size(6)
+            .draw()?;
+
+        let m = self.series.len();
+        let n_bars: usize = self
+            .series
+            .iter()
+            .map(|s| s.values.iter().filter(|v| v.is_finite()).count())
+            .sum();
+        let value_font = (FONT_FAMILY, if n_bars > 12 { 14 } else { 18 }).into_font();
+        for (j, s) in self.series.iter().enumerate() {
+            let c = colour(j);
+            let bars = s
+                .values
+                .iter()
+                .enumerate()
+                .filter(|(_, v)| v.is_finite())
+                .map(|(i, &v)| {
+                    let (x0, x1) = bar_extent(i, j, m);
+                    Rectangle::new([(x0, 0.0), (x1, v)], c.filled())
+                });
+            let drawn = chart.draw_series(bars)?;
+            if show_bar_legend(self.series) {
+                drawn.label(s.name.as_str()).legend(move |(x, y)| {
+                    Rectangle::new([(x, y - 8), (x + 28, y + 8)], c.filled())
+                });
+            }
+            if n_bars <= MAX_VALUE_LABELS {
+                let labels = s
+                    .values
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, v)| v.is_finite())
+                    .map(|(i, &v)| {
+                        let (x0, x1) = bar_extent(i, j, m);
+                        let v_pos = if v < 0.0 { VPos::Top } else { VPos::Bottom };
+                        let style = value_font
+                            .clone()
+                            .color(&BLACK)
+                            .pos(Pos::new(HPos::Center, v_pos));
+                        Text::new(bar_value_label(v), (0.5 * (x0 + x1), v), style)
+                    });
+                chart.draw_series(labels)?;
+            }
+        }
+        // The zero line.
+        chart.draw_series(std::iter::once(PathElement::new(
+            vec![(self.x.lo, 0.0), (self.x.hi, 0.0)],
+            BLACK.stroke_width(1),
+        )))?;
+        if show_bar_legend(self.series) {
+            chart
+                .configure_series_labels()
+                .position(self.legend.clone())
+                .margin(15)
+                .legend_area_size(40)
+                .label_font(label_font)
+                .background_style(WHITE.mix(0.85))
+                .border_style(RGBColor(120, 120, 120))
+                .draw()?;
+        }
+        Ok(())
+    }
 }
 
 /// How tick labels are written.
@@ -879,6 +1250,138 @@ mod tests {
             }
         ));
         assert_eq!(fs::read_dir(dir.path()).unwrap().count(), 0);
+    }
+
+    #[test]
+    fn formats_markers_and_bars() {
+        let dir = tempfile::tempdir().unwrap();
+        let spec = PlotSpec {
+            title: "maxima",
+            x_label: "stiffness",
+            y_label: "force (N)",
+            x_scale: Scale::Log,
+            y_scale: Scale::Linear,
+        };
+        let series = [Series {
+            name: "rigid".into(),
+            x: vec![1e7, 3e7, 1e8],
+            y: vec![8e4, 9e4, 1e5],
+        }];
+        let only = |svg, png| PlotOptions {
+            formats: Formats { svg, png },
+            markers: true,
+        };
+        let paths =
+            line_plot_with(&dir.path().join("m"), &spec, &series, &only(true, false)).unwrap();
+        assert_eq!(paths, [dir.path().join("m.svg")]);
+        let svg = fs::read_to_string(&paths[0]).unwrap();
+        assert_eq!(svg.matches("<circle").count(), 3, "a marker per point");
+        let paths =
+            line_plot_with(&dir.path().join("p"), &spec, &series, &only(false, true)).unwrap();
+        assert_eq!(paths, [dir.path().join("p.png")]);
+        check_png(&fs::read(&paths[0]).unwrap());
+        assert!(
+            line_plot_with(&dir.path().join("n"), &spec, &series, &only(false, false))
+                .unwrap()
+                .is_empty()
+        );
+
+        let cats: Vec<String> = ["rigid", "beam", "solid"].map(String::from).to_vec();
+        let bars = [
+            BarSeries {
+                name: "seed 1".into(),
+                values: vec![8.1e4, 8.3e4, f64::NAN],
+            },
+            BarSeries {
+                name: "seed 2".into(),
+                values: vec![7.9e4, -2e3, 8.6e4],
+            },
+        ];
+        let bspec = BarSpec {
+            title: "max P",
+            x_label: "sleeper.kind",
+            y_label: "force (N)",
+        };
+        let paths = bar_plot(
+            &dir.path().join("b"),
+            &bspec,
+            &cats,
+            &bars,
+            &PlotOptions::default(),
+        )
+        .unwrap();
+        assert_eq!(paths, [dir.path().join("b.svg"), dir.path().join("b.png")]);
+        let svg = fs::read_to_string(&paths[0]).unwrap();
+        let texts = svg_texts(&svg);
+        for t in [
+            "rigid",
+            "beam",
+            "solid",
+            "seed 1",
+            "seed 2",
+            "sleeper.kind",
+            "force (N)",
+            "81000",
+            "-2000",
+        ] {
+            assert!(texts.iter().any(|x| x == t), "{t:?} not in {texts:?}");
+        }
+        // Five bars and two legend boxes in the series' colours.
+        assert_eq!(filled_count(&svg, colour(0).rgb()), 2 + 1);
+        assert_eq!(filled_count(&svg, colour(1).rgb()), 3 + 1);
+        check_png(&fs::read(&paths[1]).unwrap());
+
+        // One unnamed series: no legend.
+        let one = [BarSeries {
+            name: String::new(),
+            values: vec![1.0, 2.0, 3.0],
+        }];
+        let paths = bar_plot(
+            &dir.path().join("o"),
+            &bspec,
+            &cats,
+            &one,
+            &only(true, false),
+        )
+        .unwrap();
+        let svg = fs::read_to_string(&paths[0]).unwrap();
+        assert_eq!(filled_count(&svg, colour(0).rgb()), 3);
+
+        let err = bar_plot(
+            &dir.path().join("e"),
+            &bspec,
+            &cats,
+            &[BarSeries {
+                name: "short".into(),
+                values: vec![1.0],
+            }],
+            &PlotOptions::default(),
+        )
+        .unwrap_err();
+        assert!(matches!(
+            err,
+            PlotError::LengthMismatch {
+                x_len: 3,
+                y_len: 1,
+                ..
+            }
+        ));
+        assert!(!dir.path().join("e.svg").exists());
+    }
+
+    fn filled_count(svg: &str, c: (u8, u8, u8)) -> usize {
+        svg.matches(&format!("fill=\"#{:02X}{:02X}{:02X}\"", c.0, c.1, c.2))
+            .count()
+    }
+
+    #[test]
+    fn bar_value_labels() {
+        assert_eq!(bar_value_label(81234.0), "81200");
+        assert_eq!(bar_value_label(1.234), "1.23");
+        assert_eq!(bar_value_label(0.001234), "0.00123");
+        assert_eq!(bar_value_label(0.0), "0");
+        assert_eq!(bar_value_label(1.234e-5), "1.23×10⁻⁵");
+        assert_eq!(bar_value_label(-2000.0), "-2000");
     }
 
     fn labels(a: &Axis) -> Vec<String> {

@@ -1,0 +1,523 @@
+//! `ballast plot` end to end: tiny studies run through the binary (`ballast run`), then
+//! `ballast plot DIR`; the figures' files, their SVG text (titles, axis labels with the
+//! units of the tables, legends), one line per curve, the PNG signature, `--format` and
+//! `--out`, and the errors for a bad directory or table (exit code 2, naming the path).
+//!
+//! Three studies, each run once and shared ([`receptance_study`], [`sweep_study`],
+//! [`category_study`]): a receptance study of rigid and beam sleepers; a time study over
+//! ballast stiffness (log-spaced, two decades) and irregularity (maxima against the
+//! stiffness, one line per irregularity); a time study that varies only the irregularity
+//! (maxima as bars). Time studies use rigid sleepers on the shortest track the run accepts
+//! with a short margin, lead-in and run-up (a few seconds a case).
+
+use ballast::output::parquet::read_units;
+use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::OnceLock;
+use std::time::{Duration, SystemTime};
+
+const RECEPTANCE: &str = r#"
+[study]
+name = "plot-receptance"
+kind = "receptance"
+
+[base]
+"layout.sleepers" = 20
+"receptance.frequencies" = { start = 5.0, stop = 2000.0, count = 20, spacing = "log" }
+"receptance.directions" = ["vertical"]
+"receptance.positions" = ["midspan"]
+
+[grid]
+"sleeper.kind" = ["rigid", "beam"]
+"#;
+
+/// Fast time runs: rigid sleepers, a short track, margin, lead-in and no run-up.
+const TIME_BASE: &str = r#"
+"layout.sleepers" = 80
+"sleeper.kind" = "rigid"
+"time.margin" = 2.0
+"time.lead_in" = 1.0
+"time.run_up" = 0.0
+"#;
+
+/// The key maxima `ballast plot` draws, with the unit their axis label shows.
+const MAXIMA: [(&str, &str); 9] = [
+    ("wheel_vertical_force_max", "N"),
+    ("wheel_lateral_force_max", "N"),
+    ("rail_sleeper_vertical_displacement", "m"),
+    ("sleeper_centroid_vertical_displacement", "m"),
+    ("rail_sleeper_vertical_acceleration_lp", "m/s²"),
+    ("sleeper_centroid_vertical_acceleration_lp", "m/s²"),
+    ("sleeper_centroid_lateral_acceleration_lp", "m/s²"),
+    ("derailment_quotient_max", "–"),
+    ("unloading_ratio_max", "–"),
+];
+
+/// The signals whose histories and PSDs are drawn, with their units and PSD units.
+const SIGNALS: [(&str, &str, &str); 6] = [
+    ("wheel_1_vertical_force", "N", "N²/Hz"),
+    ("wheel_1_lateral_force", "N", "N²/Hz"),
+    ("rail_sleeper_vertical_displacement", "m", "m²/Hz"),
+    ("sleeper_centroid_vertical_displacement", "m", "m²/Hz"),
+    (
+        "rail_sleeper_vertical_acceleration_lp",
+        "m/s²",
+        "(m/s²)²/Hz",
+    ),
+    (
+        "sleeper_centroid_vertical_acceleration_lp",
+        "m/s²",
+        "(m/s²)²/Hz",
+    ),
+];
+
+// ---------------------------------------------------------------------------------------
+// Helpers
+
+fn ballast(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_ballast"))
+        .args(args)
+        .env_remove("BALLAST_FAIL_CASE")
+        .output()
+        .unwrap()
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+/// A finished study: its results directory.
+struct Study {
+    dir: PathBuf,
+}
+
+/// Runs `manifest` with `ballast run … --quiet` into a fresh directory under the target's
+/// test temporary directory (removed by `cargo clean`; those older than an hour, left by
+/// earlier test runs, are removed here).
+fn run_study(name: &str, manifest: &str) -> Study {
+    let root = Path::new(env!("CARGO_TARGET_TMPDIR")).join("plot");
+    std::fs::create_dir_all(&root).unwrap();
+    for e in std::fs::read_dir(&root).unwrap().flatten() {
+        let old = e
+            .metadata()
+            .and_then(|m| m.modified())
+            .ok()
+            .and_then(|t| SystemTime::now().duration_since(t).ok())
+            .is_some_and(|age| age > Duration::from_secs(3600));
+        if old {
+            let _ = std::fs::remove_dir_all(e.path());
+        }
+    }
+    let tmp = tempfile::Builder::new()
+        .prefix(&format!("{name}-"))
+        .tempdir_in(&root)
+        .unwrap()
+        .keep();
+    let m = tmp.join(format!("{name}.toml"));
+    std::fs::write(&m, manifest).unwrap();
+    let dir = tmp.join(name);
+    let out = ballast(&[
+        "run",
+        m.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(
+        out.status.success(),
+        "ballast run {name}: {}\n{}",
+        text(&out.stdout),
+        text(&out.stderr)
+    );
+    Study { dir }
+}
+
+fn receptance_study() -> &'static Study {
+    static S: OnceLock<Study> = OnceLock::new();
+    S.get_or_init(|| run_study("plot-receptance", RECEPTANCE))
+}
+
+fn sweep_study() -> &'static Study {
+    static S: OnceLock<Study> = OnceLock::new();
+    S.get_or_init(|| {
+        let manifest = format!(
+            "[study]\nname = \"plot-sweep\"\nkind = \"time\"\n\n[base]{TIME_BASE}\n[grid]\n\
+             \"ballast.vertical_stiffness\" = [1e7, 2e8]\n\
+             \"time.irregularity\" = [\"german-low\", \"none\"]\n"
+        );
+        run_study("plot-sweep", &manifest)
+    })
+}
+
+fn category_study() -> &'static Study {
+    static S: OnceLock<Study> = OnceLock::new();
+    S.get_or_init(|| {
+        let manifest = format!(
+            "[study]\nname = \"plot-category\"\nkind = \"time\"\n\n[base]{TIME_BASE}\n[grid]\n\
+             \"time.irregularity\" = [\"german-low\", \"none\"]\n"
+        );
+        run_study("plot-category", &manifest)
+    })
+}
+
+/// Runs `ballast plot` with `args`, asserting success; returns stdout and stderr.
+fn plot(args: &[&str]) -> (String, String) {
+    let mut all = vec!["plot"];
+    all.extend_from_slice(args);
+    let out = ballast(&all);
+    assert!(
+        out.status.success(),
+        "ballast {all:?}: exit {:?}\n{}\n{}",
+        out.status.code(),
+        text(&out.stdout),
+        text(&out.stderr)
+    );
+    (text(&out.stdout), text(&out.stderr))
+}
+
+/// The contents of the SVG's `<text>` elements.
+fn svg_texts(svg: &str) -> Vec<String> {
+    svg.split("<text")
+        .skip(1)
+        .filter_map(|t| {
+            let body = &t[t.find('>')? + 1..t.find("</text>")?];
+            Some(body.trim().to_owned())
+        })
+        .collect()
+}
+
+/// The distinct colours of the data lines: plotters writes each curve (each unbroken run
+/// of it) as a `<polyline>` of stroke width 2 (axes and ticks are width 1, legend samples
+/// width 3).
+fn curve_colours(svg: &str) -> BTreeSet<String> {
+    svg.split("<polyline")
+        .skip(1)
+        .filter_map(|p| {
+            let tag = &p[..p.find("/>")?];
+            if !tag.contains("stroke-width=\"2\"") {
+                return None;
+            }
+            let s = tag.find("stroke=\"")? + 8;
+            Some(tag[s..s + tag[s..].find('"')?].to_owned())
+        })
+        .collect()
+}
+
+/// Reads `<stem>.svg`, checks that it is an SVG with `texts` among its text elements and
+/// `curves` curves in distinct colours; returns its text.
+fn check_svg(stem: &Path, texts: &[&str], curves: usize) -> String {
+    let path = stem.with_extension("svg");
+    let svg = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    assert!(svg.starts_with("<svg"), "{}", path.display());
+    assert!(
+        svg.len() > 2000,
+        "{}: only {} bytes",
+        path.display(),
+        svg.len()
+    );
+    let found = svg_texts(&svg);
+    for t in texts {
+        assert!(
+            found.iter().any(|f| f == t),
+            "{}: {t:?} not among the texts {found:?}",
+            path.display()
+        );
+    }
+    assert_eq!(
+        curve_colours(&svg).len(),
+        curves,
+        "{}: curves {:?}",
+        path.display(),
+        curve_colours(&svg)
+    );
+    svg
+}
+
+/// Checks that `<stem>.png` is a non-trivial PNG.
+fn check_png(stem: &Path) {
+    let path = stem.with_extension("png");
+    let bytes = std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "{}", path.display());
+    assert!(
+        bytes.len() > 10_000,
+        "{}: {} bytes",
+        path.display(),
+        bytes.len()
+    );
+}
+
+/// The files of `dir`, sorted.
+fn files(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+/// `<name>.svg` and `<name>.png` of each name, sorted.
+fn both(names: &[String]) -> Vec<String> {
+    let mut v: Vec<String> = names
+        .iter()
+        .flat_map(|n| [format!("{n}.png"), format!("{n}.svg")])
+        .collect();
+    v.sort();
+    v
+}
+
+/// Checks the "wrote …" lines: one per figure, naming its files, and the summary line.
+fn check_report(stdout: &str, plots: &Path, names: &[String], ext: &[&str]) {
+    let lines: Vec<&str> = stdout.lines().filter(|l| l.starts_with("wrote ")).collect();
+    assert_eq!(lines.len(), names.len(), "{stdout}");
+    for n in names {
+        let line = lines
+            .iter()
+            .find(|l| l.contains(&format!("/{n}.")))
+            .unwrap_or_else(|| panic!("no line for {n} in {stdout}"));
+        for e in ext {
+            let p = plots.join(format!("{n}.{e}"));
+            assert!(line.contains(&p.display().to_string()), "{line}");
+        }
+    }
+    assert!(
+        stdout.contains(&format!("{} figures in {}", names.len(), plots.display())),
+        "{stdout}"
+    );
+}
+
+// ---------------------------------------------------------------------------------------
+// Tests
+
+#[test]
+fn receptance_study_one_figure_per_point_one_curve_per_case() {
+    let s = receptance_study();
+    let (stdout, _) = plot(&[s.dir.to_str().unwrap()]);
+    let plots = s.dir.join("plots");
+    let names: Vec<String> = ["rail", "sleeper_centroid", "sleeper_seat"]
+        .iter()
+        .map(|p| format!("receptance_vertical_midspan_{p}"))
+        .collect();
+    assert_eq!(files(&plots), both(&names));
+    check_report(&stdout, &plots, &names, &["svg", "png"]);
+    let units = read_units(&s.dir.join("receptance.parquet")).unwrap();
+    assert_eq!(units["magnitude"], "m/N");
+    for n in &names {
+        let stem = plots.join(n);
+        check_svg(
+            &stem,
+            &[
+                "frequency (Hz)",
+                "receptance magnitude (m/N)",
+                "sleeper.kind=rigid",
+                "sleeper.kind=beam",
+                "100",
+                "1000",
+            ],
+            2,
+        );
+        check_png(&stem);
+    }
+    let svg = std::fs::read_to_string(plots.join(&names[0]).with_extension("svg")).unwrap();
+    assert!(
+        svg_texts(&svg)
+            .iter()
+            .any(|t| t.starts_with("plot-receptance: vertical receptance, rail")),
+        "title"
+    );
+
+    // --format svg --out elsewhere: only SVGs, there.
+    let other = s.dir.join("svg-only");
+    let (stdout, _) = plot(&[
+        s.dir.to_str().unwrap(),
+        "--format",
+        "svg",
+        "--out",
+        other.to_str().unwrap(),
+    ]);
+    let mut svgs: Vec<String> = names.iter().map(|n| format!("{n}.svg")).collect();
+    svgs.sort();
+    assert_eq!(files(&other), svgs);
+    check_report(&stdout, &other, &names, &["svg"]);
+    assert!(!stdout.contains(".png"), "{stdout}");
+}
+
+#[test]
+fn time_sweep_maxima_against_the_swept_parameter_histories_and_psds() {
+    let s = sweep_study();
+    let (stdout, stderr) = plot(&[s.dir.to_str().unwrap()]);
+    let plots = s.dir.join("plots");
+    let mut names: Vec<String> = MAXIMA.iter().map(|(m, _)| format!("maxima_{m}")).collect();
+    names.extend(SIGNALS.iter().map(|(n, _, _)| format!("history_{n}")));
+    names.extend(SIGNALS.iter().map(|(n, _, _)| format!("psd_{n}")));
+    assert_eq!(files(&plots), both(&names), "{stderr}");
+    check_report(&stdout, &plots, &names, &["svg", "png"]);
+
+    // The units on the axes are those of the tables.
+    let units = read_units(&s.dir.join("maxima.parquet")).unwrap();
+    assert_eq!(units["wheel_vertical_force_max"], "N");
+    assert_eq!(units["sleeper_centroid_vertical_acceleration_lp"], "m/s^2");
+
+    // Maxima: against the stiffness on a log axis (two decades), one line per irregularity,
+    // a marker on each of the two points of each line.
+    for (m, unit) in MAXIMA {
+        let stem = plots.join(format!("maxima_{m}"));
+        let svg = check_svg(
+            &stem,
+            &[
+                "ballast.vertical_stiffness",
+                "time.irregularity=german-low",
+                "time.irregularity=none",
+                "10⁷",
+                "10⁸",
+            ],
+            2,
+        );
+        let texts = svg_texts(&svg);
+        assert!(
+            texts
+                .iter()
+                .any(|t| t.starts_with("max ") && t.ends_with(&format!("({unit})"))),
+            "{m}: no y label with ({unit}) in {texts:?}"
+        );
+        assert_eq!(svg.matches("<circle").count(), 4, "{m}: markers");
+        check_png(&stem);
+    }
+    // Histories and PSDs: the four cases overlaid, labelled by all varied values.
+    let labels = [
+        "ballast.vertical_stiffness=1e7, time.irregularity=german-low",
+        "ballast.vertical_stiffness=1e7, time.irregularity=none",
+        "ballast.vertical_stiffness=2e8, time.irregularity=german-low",
+        "ballast.vertical_stiffness=2e8, time.irregularity=none",
+    ];
+    for (n, unit, psd_unit) in SIGNALS {
+        let stem = plots.join(format!("history_{n}"));
+        let svg = check_svg(&stem, &[&["time (s)"][..], &labels].concat(), 4);
+        assert!(
+            svg_texts(&svg)
+                .iter()
+                .any(|t| t.ends_with(&format!("({unit})"))),
+            "history_{n}: no label with ({unit})"
+        );
+        check_png(&stem);
+        let stem = plots.join(format!("psd_{n}"));
+        let psd_label = format!("PSD ({psd_unit})");
+        check_svg(
+            &stem,
+            &[&["frequency (Hz)", &psd_label][..], &labels].concat(),
+            4,
+        );
+        check_png(&stem);
+    }
+}
+
+#[test]
+fn categorical_time_study_bars_and_cases_without_a_log() {
+    let s = category_study();
+    // A copy without the first case's log.
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("copy");
+    std::fs::create_dir_all(dir.join("logs")).unwrap();
+    for f in ["cases.parquet", "maxima.parquet", "psd.parquet"] {
+        std::fs::copy(s.dir.join(f), dir.join(f)).unwrap();
+    }
+    assert_eq!(files(&s.dir.join("logs")).len(), 2);
+    let cases = ballast::output::parquet::read_parquet(&dir.join("cases.parquet")).unwrap();
+    let ids: Vec<String> = cases
+        .column("case_id")
+        .unwrap()
+        .str()
+        .unwrap()
+        .iter()
+        .map(|s| s.unwrap().to_string())
+        .collect();
+    std::fs::copy(
+        s.dir.join("logs").join(format!("{}.mcap", ids[1])),
+        dir.join("logs").join(format!("{}.mcap", ids[1])),
+    )
+    .unwrap();
+
+    let (stdout, stderr) = plot(&[dir.to_str().unwrap(), "--format", "svg"]);
+    let plots = dir.join("plots");
+    assert!(
+        stderr.contains(&format!("case 0 ({})", ids[0])) && stderr.contains("no log"),
+        "{stderr}"
+    );
+    assert!(stderr.contains("bars"), "{stderr}");
+    let mut names: Vec<String> = MAXIMA.iter().map(|(m, _)| format!("maxima_{m}")).collect();
+    names.extend(SIGNALS.iter().map(|(n, _, _)| format!("history_{n}")));
+    names.extend(SIGNALS.iter().map(|(n, _, _)| format!("psd_{n}")));
+    let mut svgs: Vec<String> = names.iter().map(|n| format!("{n}.svg")).collect();
+    svgs.sort();
+    assert_eq!(files(&plots), svgs);
+    check_report(&stdout, &plots, &names, &["svg"]);
+
+    // Maxima: one bar per irregularity, labelled under the axis, no legend and no lines.
+    for (m, unit) in MAXIMA {
+        let stem = plots.join(format!("maxima_{m}"));
+        let svg = check_svg(&stem, &["time.irregularity", "german-low", "none"], 0);
+        let bars = svg.matches("fill=\"#1F77B4\"").count();
+        assert_eq!(bars, 2, "maxima_{m}: {bars} bars");
+        let texts = svg_texts(&svg);
+        assert!(
+            texts.iter().any(|t| t.ends_with(&format!("({unit})"))),
+            "maxima_{m}: no label with ({unit}) in {texts:?}"
+        );
+    }
+    // Histories: only the case with a log; PSDs: both.
+    for (n, _, _) in SIGNALS {
+        check_svg(
+            &plots.join(format!("history_{n}")),
+            &["time.irregularity=none"],
+            1,
+        );
+        check_svg(
+            &plots.join(format!("psd_{n}")),
+            &["time.irregularity=german-low", "time.irregularity=none"],
+            2,
+        );
+    }
+}
+
+#[test]
+fn bad_directories_and_tables_exit_2_naming_the_path() {
+    let tmp = tempfile::tempdir().unwrap();
+    let fails = |dir: &Path, needle: &str| {
+        let out = ballast(&["plot", dir.to_str().unwrap()]);
+        let err = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{}: {err}", dir.display());
+        assert!(err.contains(needle), "{err:?} does not name {needle:?}");
+        assert!(out.stdout.is_empty(), "{}", text(&out.stdout));
+    };
+    // Missing directory.
+    let missing = tmp.path().join("no-such-study");
+    fails(&missing, &missing.display().to_string());
+    assert!(!missing.exists(), "nothing created");
+    // A directory that is not a study's.
+    let empty = tmp.path().join("empty");
+    std::fs::create_dir(&empty).unwrap();
+    fails(&empty, &empty.join("cases.parquet").display().to_string());
+    assert_eq!(files(&empty), Vec::<String>::new(), "nothing written");
+    // A file, not a directory.
+    let file = tmp.path().join("file.txt");
+    std::fs::write(&file, "x").unwrap();
+    fails(&file, &file.display().to_string());
+    // An unreadable cases.parquet.
+    let torn = tmp.path().join("torn");
+    std::fs::create_dir(&torn).unwrap();
+    std::fs::write(torn.join("cases.parquet"), b"not parquet at all").unwrap();
+    fails(&torn, &torn.join("cases.parquet").display().to_string());
+    // An unreadable result table next to a good cases.parquet.
+    let s = receptance_study();
+    let bad = tmp.path().join("bad-table");
+    std::fs::create_dir(&bad).unwrap();
+    std::fs::copy(s.dir.join("cases.parquet"), bad.join("cases.parquet")).unwrap();
+    std::fs::write(bad.join("receptance.parquet"), b"PAR1 torn").unwrap();
+    fails(&bad, &bad.join("receptance.parquet").display().to_string());
+    assert!(!bad.join("plots").exists(), "nothing written");
+    // Bad --format: clap's usage error, also 2.
+    let out = ballast(&["plot", s.dir.to_str().unwrap(), "--format", "jpeg"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(text(&out.stderr).contains("jpeg"));
+}
