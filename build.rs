@@ -18,4 +18,9 @@ fn main() {
     println!("cargo:rerun-if-changed=.git/HEAD");
     println!("cargo:rerun-if-changed=.git/index");
     println!("cargo:rerun-if-changed=.git/refs/heads");
+    // The dirty flag must follow edits that are not staged too: a binary rebuilt from an
+    // edited tree once claimed the clean commit it started from.
+    for path in ["src", "Cargo.toml", "Cargo.lock", "studies", "build.rs"] {
+        println!("cargo:rerun-if-changed={path}");
+    }
 }

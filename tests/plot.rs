@@ -10,12 +10,13 @@
 //! (maxima as bars). Time studies use rigid sleepers on the shortest track the run accepts
 //! with a short margin, lead-in and run-up (a few seconds a case).
 
+mod common;
+
 use ballast::output::parquet::read_units;
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::OnceLock;
-use std::time::{Duration, SystemTime};
 
 const RECEPTANCE: &str = r#"
 [study]
@@ -42,7 +43,7 @@ const TIME_BASE: &str = r#"
 "#;
 
 /// The key maxima `ballast plot` draws, with the unit their axis label shows.
-const MAXIMA: [(&str, &str); 9] = [
+const MAXIMA: [(&str, &str); 12] = [
     ("wheel_vertical_force_max", "N"),
     ("wheel_lateral_force_max", "N"),
     ("rail_sleeper_vertical_displacement", "m"),
@@ -50,12 +51,15 @@ const MAXIMA: [(&str, &str); 9] = [
     ("rail_sleeper_vertical_acceleration_lp", "m/s²"),
     ("sleeper_centroid_vertical_acceleration_lp", "m/s²"),
     ("sleeper_centroid_lateral_acceleration_lp", "m/s²"),
+    ("sleeper_centroid_lateral_displacement", "m"),
+    ("car_body_vertical_acceleration_lp", "m/s²"),
+    ("car_body_lateral_acceleration_lp", "m/s²"),
     ("derailment_quotient_max", "–"),
     ("unloading_ratio_max", "–"),
 ];
 
 /// The signals whose histories and PSDs are drawn, with their units and PSD units.
-const SIGNALS: [(&str, &str, &str); 6] = [
+const SIGNALS: [(&str, &str, &str); 8] = [
     ("wheel_1_vertical_force", "N", "N²/Hz"),
     ("wheel_1_lateral_force", "N", "N²/Hz"),
     ("rail_sleeper_vertical_displacement", "m", "m²/Hz"),
@@ -70,7 +74,19 @@ const SIGNALS: [(&str, &str, &str); 6] = [
         "m/s²",
         "(m/s²)²/Hz",
     ),
+    ("sleeper_centroid_lateral_displacement", "m", "m²/Hz"),
+    (
+        "sleeper_centroid_lateral_acceleration_lp",
+        "m/s²",
+        "(m/s²)²/Hz",
+    ),
 ];
+
+/// Whether `signal` is numerically zero on a smooth track (the sleeper's lateral motion,
+/// 1e-31 m²/Hz against 1e-11 over an irregularity): its PSD curve is then left out.
+fn zero_on_smooth_track(signal: &str) -> bool {
+    signal.starts_with("sleeper_centroid_lateral")
+}
 
 // ---------------------------------------------------------------------------------------
 // Helpers
@@ -96,24 +112,7 @@ struct Study {
 /// test temporary directory (removed by `cargo clean`; those older than an hour, left by
 /// earlier test runs, are removed here).
 fn run_study(name: &str, manifest: &str) -> Study {
-    let root = Path::new(env!("CARGO_TARGET_TMPDIR")).join("plot");
-    std::fs::create_dir_all(&root).unwrap();
-    for e in std::fs::read_dir(&root).unwrap().flatten() {
-        let old = e
-            .metadata()
-            .and_then(|m| m.modified())
-            .ok()
-            .and_then(|t| SystemTime::now().duration_since(t).ok())
-            .is_some_and(|age| age > Duration::from_secs(3600));
-        if old {
-            let _ = std::fs::remove_dir_all(e.path());
-        }
-    }
-    let tmp = tempfile::Builder::new()
-        .prefix(&format!("{name}-"))
-        .tempdir_in(&root)
-        .unwrap()
-        .keep();
+    let tmp = common::scratch_dir("plot", name);
     let m = tmp.join(format!("{name}.toml"));
     std::fs::write(&m, manifest).unwrap();
     let dir = tmp.join(name);
@@ -354,7 +353,11 @@ fn time_sweep_maxima_against_the_swept_parameter_histories_and_psds() {
     assert_eq!(files(&plots), both(&names), "{stderr}");
     check_report(&stdout, &plots, &names, &["svg", "png"]);
 
-    // The units on the axes are those of the tables.
+    // The units on the axes are those of the tables: the swept parameter's from
+    // cases.parquet (a bed modulus with the default per-area basis).
+    let case_units = read_units(&s.dir.join("cases.parquet")).unwrap();
+    assert_eq!(case_units["ballast.vertical_stiffness"], "N/m^3");
+    assert!(!case_units.contains_key("time.irregularity"));
     let units = read_units(&s.dir.join("maxima.parquet")).unwrap();
     assert_eq!(units["wheel_vertical_force_max"], "N");
     assert_eq!(units["sleeper_centroid_vertical_acceleration_lp"], "m/s^2");
@@ -366,7 +369,7 @@ fn time_sweep_maxima_against_the_swept_parameter_histories_and_psds() {
         let svg = check_svg(
             &stem,
             &[
-                "ballast.vertical_stiffness",
+                "ballast.vertical_stiffness (N/m³)",
                 "time.irregularity=german-low",
                 "time.irregularity=none",
                 "10⁷",
@@ -403,12 +406,22 @@ fn time_sweep_maxima_against_the_swept_parameter_histories_and_psds() {
         check_png(&stem);
         let stem = plots.join(format!("psd_{n}"));
         let psd_label = format!("PSD ({psd_unit})");
+        // Every case is in the legend; the smooth-track cases of a lateral sleeper signal
+        // have no curve.
+        let curves = if zero_on_smooth_track(n) { 2 } else { 4 };
         check_svg(
             &stem,
             &[&["frequency (Hz)", &psd_label][..], &labels].concat(),
-            4,
+            curves,
         );
         check_png(&stem);
+        if zero_on_smooth_track(n) {
+            assert!(
+                stderr.contains(&format!("note: psd_{n}: no curve for"))
+                    && stderr.contains("numerically zero"),
+                "{stderr}"
+            );
+        }
     }
 }
 
@@ -475,8 +488,52 @@ fn categorical_time_study_bars_and_cases_without_a_log() {
         check_svg(
             &plots.join(format!("psd_{n}")),
             &["time.irregularity=german-low", "time.irregularity=none"],
-            2,
+            if zero_on_smooth_track(n) { 1 } else { 2 },
         );
+    }
+}
+
+/// The README's main job end to end: `ballast run` with no manifest runs the built-in
+/// quick study (a time study of the three sleeper types), then `ballast plot` draws every
+/// figure from its tables and logs: maxima as bars per sleeper type, histories and PSDs of
+/// the three cases overlaid.
+#[test]
+fn quick_study_runs_and_plots_end_to_end() {
+    let tmp = common::scratch_dir("plot", "quick");
+    let dir = tmp.join("quick");
+    let out = ballast(&["run", "--out", dir.to_str().unwrap(), "--quiet"]);
+    assert!(
+        out.status.success(),
+        "ballast run: {}\n{}",
+        text(&out.stdout),
+        text(&out.stderr)
+    );
+    let maxima = ballast::output::parquet::read_parquet(&dir.join("maxima.parquet")).unwrap();
+    assert_eq!(maxima.height(), 3);
+    assert_eq!(files(&dir.join("logs")).len(), 3);
+
+    let (stdout, stderr) = plot(&[dir.to_str().unwrap()]);
+    let plots = dir.join("plots");
+    let mut names: Vec<String> = MAXIMA.iter().map(|(m, _)| format!("maxima_{m}")).collect();
+    names.extend(SIGNALS.iter().map(|(n, _, _)| format!("history_{n}")));
+    names.extend(SIGNALS.iter().map(|(n, _, _)| format!("psd_{n}")));
+    assert_eq!(files(&plots), both(&names), "{stderr}");
+    check_report(&stdout, &plots, &names, &["svg", "png"]);
+    let kinds = [
+        "sleeper.kind=rigid",
+        "sleeper.kind=beam",
+        "sleeper.kind=solid",
+    ];
+    for (m, _) in MAXIMA {
+        let stem = plots.join(format!("maxima_{m}"));
+        let svg = check_svg(&stem, &["sleeper.kind", "rigid", "beam", "solid"], 0);
+        let bars = svg.matches("fill=\"#1F77B4\"").count();
+        assert_eq!(bars, 3, "maxima_{m}: {bars} bars");
+        check_png(&stem);
+    }
+    for (n, _, _) in SIGNALS {
+        check_svg(&plots.join(format!("history_{n}")), &kinds, 3);
+        check_svg(&plots.join(format!("psd_{n}")), &kinds, 3);
     }
 }
 
@@ -520,4 +577,96 @@ fn bad_directories_and_tables_exit_2_naming_the_path() {
     let out = ballast(&["plot", s.dir.to_str().unwrap(), "--format", "jpeg"]);
     assert_eq!(out.status.code(), Some(2));
     assert!(text(&out.stderr).contains("jpeg"));
+}
+
+/// `--where` keeps only the matching cases (by text, or numerically: `1e7` = `10000000`)
+/// and `--x` chooses the maxima's x axis; bad selections exit 2 naming the parameter.
+#[test]
+fn where_selects_cases_and_x_chooses_the_axis() {
+    let s = sweep_study();
+    let dir = s.dir.to_str().unwrap();
+    // Only the smooth-track cases, against the stiffness: one line of two points.
+    let out = s.dir.join("only-none");
+    plot(&[
+        dir,
+        "--where",
+        "time.irregularity=none",
+        "--x",
+        "ballast.vertical_stiffness",
+        "--x-scale",
+        "linear",
+        "--format",
+        "svg",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    for (m, _) in MAXIMA {
+        let svg = check_svg(
+            &out.join(format!("maxima_{m}")),
+            &["ballast.vertical_stiffness (N/m³)"],
+            1,
+        );
+        assert_eq!(svg.matches("<circle").count(), 2, "{m}: markers");
+        assert!(
+            !svg.contains("german-low"),
+            "{m}: a filtered-out case is drawn"
+        );
+        // Linear: no decade ticks.
+        let texts = svg_texts(&svg);
+        assert!(!texts.iter().any(|t| t == "10⁸"), "{m}: {texts:?}");
+    }
+    for (n, _, _) in SIGNALS {
+        check_svg(
+            &out.join(format!("history_{n}")),
+            &[
+                "ballast.vertical_stiffness=1e7",
+                "ballast.vertical_stiffness=2e8",
+            ],
+            2,
+        );
+    }
+    // A numeric selection written differently: the two irregularities at 1e7, as bars.
+    let out = s.dir.join("soft");
+    let (_, stderr) = plot(&[
+        dir,
+        "--where",
+        "ballast.vertical_stiffness=10000000",
+        "--format",
+        "svg",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(stderr.contains("bars"), "{stderr}");
+    for (n, _, _) in SIGNALS {
+        check_svg(
+            &out.join(format!("psd_{n}")),
+            &["time.irregularity=german-low", "time.irregularity=none"],
+            if zero_on_smooth_track(n) { 1 } else { 2 },
+        );
+    }
+    // Bad selections.
+    let fails = |args: &[&str], needles: &[&str]| {
+        let mut all = vec!["plot", dir];
+        all.extend_from_slice(args);
+        let o = ballast(&all);
+        let err = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        for n in needles {
+            assert!(err.contains(n), "{args:?}: {err:?} does not say {n:?}");
+        }
+    };
+    fails(
+        &["--where", "ballast.stiffness=1e7"],
+        &["ballast.stiffness", "ballast.vertical_stiffness"],
+    );
+    fails(&["--where", "sleeper.kind"], &["PATH=VALUE"]);
+    fails(
+        &["--where", "time.irregularity=us-class-6"],
+        &["no complete case"],
+    );
+    fails(&["--x", "time.irregularity"], &["not numeric"]);
+    fails(
+        &["--x", "rail.young_modulus"],
+        &["rail.young_modulus", "varied: ballast.vertical_stiffness"],
+    );
 }

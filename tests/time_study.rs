@@ -7,6 +7,8 @@
 //! only read its outputs ([`shared`]); the tests that rerun or fail cases work on their own
 //! directories (or a copy).
 
+mod common;
+
 use ballast::model::params::TrackParams;
 use ballast::model::vehicle::VehicleParams;
 use ballast::output::parquet::{read_parquet, read_units};
@@ -16,7 +18,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::OnceLock;
-use std::time::{Duration, SystemTime};
+use std::time::SystemTime;
 
 /// The shortest track the run accepts with the default margin, lead-in and vehicle and no
 /// run-up requirement (`"time.run_up" = 0.0` in the manifests: these tests check the
@@ -408,24 +410,7 @@ struct Shared {
 fn shared() -> &'static Shared {
     static S: OnceLock<Shared> = OnceLock::new();
     S.get_or_init(|| {
-        let root = Path::new(env!("CARGO_TARGET_TMPDIR")).join("time_study");
-        std::fs::create_dir_all(&root).unwrap();
-        for e in std::fs::read_dir(&root).unwrap().flatten() {
-            let old = e
-                .metadata()
-                .and_then(|m| m.modified())
-                .ok()
-                .and_then(|t| SystemTime::now().duration_since(t).ok())
-                .is_some_and(|age| age > Duration::from_secs(3600));
-            if old {
-                let _ = std::fs::remove_dir_all(e.path());
-            }
-        }
-        let dir = tempfile::Builder::new()
-            .prefix("shared-")
-            .tempdir_in(&root)
-            .unwrap()
-            .keep();
+        let dir = common::scratch_dir("time_study", "shared");
         let manifest = write_manifest(&dir, "study.toml", MANIFEST);
         let out = dir.join("out");
         let o = run(&manifest, &out, &[]);

@@ -14,6 +14,10 @@
 //!   ([`KEY_SIGNALS`]) of every case overlaid (cases without a log are skipped);
 //! * `psd.parquet` → `psd_<signal>`: their PSDs overlaid, log–log.
 //!
+//! `--where PATH=VALUE` keeps only the cases with that parameter value (e.g. one sleeper
+//! type of a sweep); `--x PATH` sets the maxima's x axis and `--x-scale linear|log` its
+//! scale. The x axis is labelled with the parameter's unit from cases.parquet.
+//!
 //! Only cases with status `ok` are drawn. Curves are labelled by the case's varied values
 //! (`sleeper.kind=beam, ballast.vertical_stiffness=3e7`), or `case <index>` when nothing
 //! varies. One line per figure is printed on stdout; notes (what was skipped and why) go
@@ -39,6 +43,29 @@ pub struct PlotArgs {
     /// Image formats, comma separated.
     #[arg(long, value_enum, value_delimiter = ',', default_value = "svg,png")]
     pub format: Vec<ImageFormat>,
+    /// Draw only the cases whose parameter PATH has VALUE (a column of cases.parquet,
+    /// e.g. `--where sleeper.kind=solid`); repeatable, all must hold.
+    #[arg(long = "where", value_name = "PATH=VALUE")]
+    pub filters: Vec<String>,
+    /// The parameter on the x axis of the maxima figures (default: the numeric parameter
+    /// with the most distinct values), e.g. `--x sleeper.solid_elements_length`.
+    #[arg(long, value_name = "PATH")]
+    pub x: Option<String>,
+    /// Scale of the maxima's x axis: `auto` is logarithmic when the values span more
+    /// than a factor 10.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub x_scale: XScale,
+}
+
+/// The scale of the maxima figures' x axis.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum XScale {
+    /// Logarithmic when the values span more than a factor 10 (all positive).
+    Auto,
+    /// Linear.
+    Linear,
+    /// Logarithmic (non-positive values are left out).
+    Log,
 }
 
 /// An image format of `ballast plot`.
@@ -80,6 +107,18 @@ pub const KEY_MAXIMA: &[(&str, &str)] = &[
         "sleeper_centroid_lateral_acceleration_lp",
         "max sleeper lateral acceleration (centroid, low-pass)",
     ),
+    (
+        "sleeper_centroid_lateral_displacement",
+        "max sleeper lateral displacement (centroid)",
+    ),
+    (
+        "car_body_vertical_acceleration_lp",
+        "max car-body vertical acceleration (low-pass)",
+    ),
+    (
+        "car_body_lateral_acceleration_lp",
+        "max car-body lateral acceleration (low-pass)",
+    ),
     ("derailment_quotient_max", "max derailment quotient Q/P"),
     ("unloading_ratio_max", "max wheel unloading ratio ΔP/P₀"),
 ];
@@ -109,6 +148,14 @@ pub const KEY_SIGNALS: &[(&str, &str)] = &[
     (
         "sleeper_centroid_vertical_acceleration_lp",
         "sleeper vertical acceleration (centroid, low-pass)",
+    ),
+    (
+        "sleeper_centroid_lateral_displacement",
+        "sleeper lateral displacement (centroid)",
+    ),
+    (
+        "sleeper_centroid_lateral_acceleration_lp",
+        "sleeper lateral acceleration (centroid, low-pass)",
     ),
 ];
 
@@ -164,7 +211,39 @@ pub fn run_plot(a: PlotArgs) -> Result<(), CliError> {
             "--format: expected svg, png or both".into(),
         ));
     }
-    let cases = Cases::read(dir, &cases_path)?;
+    let filters = a
+        .filters
+        .iter()
+        .map(|f| {
+            f.split_once('=')
+                .map(|(p, v)| (p.trim().to_string(), v.trim().to_string()))
+                .ok_or_else(|| {
+                    CliError::Input(format!(
+                        "--where {f}: expected PATH=VALUE, e.g. sleeper.kind=solid"
+                    ))
+                })
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let cases = Cases::read(dir, &cases_path, &filters)?;
+    if let Some(x) = &a.x {
+        match cases.params.iter().find(|p| p.name == *x) {
+            Some(p) if p.numeric() => {}
+            Some(_) => {
+                return Err(CliError::Input(format!(
+                    "--x {x}: not numeric in {}; a maxima figure needs a numeric x axis",
+                    cases_path.display()
+                )));
+            }
+            None => {
+                return Err(CliError::Input(format!(
+                    "--x {x}: not a parameter that varies over the selected cases of {}; \
+                     varied: {}",
+                    cases_path.display(),
+                    cases.varied_names()
+                )));
+            }
+        }
+    }
     let mut p = Plotter {
         out: a.out.clone().unwrap_or_else(|| dir.join("plots")),
         opts: PlotOptions {
@@ -172,6 +251,8 @@ pub fn run_plot(a: PlotArgs) -> Result<(), CliError> {
             markers: false,
         },
         cases: &cases,
+        x: a.x.clone(),
+        x_scale: a.x_scale,
         pending: Vec::new(),
     };
     if cases.ids.is_empty() {
@@ -260,6 +341,18 @@ fn format_number(x: f64) -> String {
 struct Param {
     name: String,
     values: Vec<Value>,
+    /// Its unit from cases.parquet's metadata, if it has one.
+    unit: Option<String>,
+}
+
+impl Param {
+    /// The axis label: `name (unit)`, or the name alone.
+    fn axis_label(&self) -> String {
+        match &self.unit {
+            Some(u) => format!("{} ({})", self.name, pretty_unit(u)),
+            None => self.name.clone(),
+        }
+    }
 }
 
 impl Param {
@@ -306,7 +399,8 @@ struct Cases {
 }
 
 impl Cases {
-    fn read(dir: &Path, path: &Path) -> Result<Cases, CliError> {
+    /// The ok cases of `path` for which every `(parameter, value)` of `filters` holds.
+    fn read(dir: &Path, path: &Path, filters: &[(String, String)]) -> Result<Cases, CliError> {
         let df = read_table(path)?;
         let meta = read_file_metadata(path).map_err(|e| CliError::Input(e.to_string()))?;
         let study = meta.get("study").cloned().unwrap_or_else(|| {
@@ -316,7 +410,8 @@ impl Cases {
         let ids = str_column(&df, "case_id", path)?;
         let status = str_column(&df, "status", path)?;
         let index = f64_column(&df, "case_index", path)?;
-        let ok: Vec<usize> = (0..df.height())
+        let units = read_units(path).map_err(|e| CliError::Input(e.to_string()))?;
+        let mut ok: Vec<usize> = (0..df.height())
             .filter(|&i| status.get(i) == Some("ok") && ids.get(i).is_some())
             .collect();
         let mut params = Vec::new();
@@ -371,14 +466,57 @@ impl Cases {
                 }
                 _ => continue,
             };
-            let p = Param {
+            params.push(Param {
                 name: name.to_string(),
                 values,
+                unit: units.get(name).cloned(),
+            });
+        }
+        // The filters, then the parameters that still vary.
+        let mut keep = vec![true; ok.len()];
+        for (name, want) in filters {
+            let Some(p) = params.iter().find(|p| p.name == *name) else {
+                let names: Vec<&str> = params.iter().map(|p| p.name.as_str()).collect();
+                return Err(CliError::Input(format!(
+                    "--where {name}={want}: no parameter {name} in {}; its parameters: {}",
+                    path.display(),
+                    names.join(", ")
+                )));
             };
-            if p.distinct() > 1 {
-                params.push(p);
+            let num = want.parse::<f64>().ok();
+            for (k, v) in p.values.iter().enumerate() {
+                let hit = match (v.as_f64(), num) {
+                    (Some(x), Some(y)) => x == y,
+                    _ => v.show() == *want,
+                };
+                keep[k] &= hit;
             }
         }
+        if !keep.iter().any(|&k| k) && !filters.is_empty() {
+            return Err(CliError::Input(format!(
+                "--where: no complete case of {} matches",
+                path.display()
+            )));
+        }
+        let select = |v: Vec<Value>| -> Vec<Value> {
+            v.into_iter()
+                .zip(&keep)
+                .filter_map(|(v, &k)| k.then_some(v))
+                .collect()
+        };
+        ok = ok
+            .into_iter()
+            .zip(&keep)
+            .filter_map(|(i, &k)| k.then_some(i))
+            .collect();
+        let params: Vec<Param> = params
+            .into_iter()
+            .map(|p| Param {
+                values: select(p.values),
+                ..p
+            })
+            .filter(|p| p.distinct() > 1)
+            .collect();
         Ok(Cases {
             study,
             ids: ok
@@ -391,6 +529,15 @@ impl Cases {
                 .collect(),
             params,
         })
+    }
+
+    /// The varied parameters' names, comma separated (or "none").
+    fn varied_names(&self) -> String {
+        if self.params.is_empty() {
+            return "none".into();
+        }
+        let names: Vec<&str> = self.params.iter().map(|p| p.name.as_str()).collect();
+        names.join(", ")
     }
 
     /// Position of case `id` among the ok cases.
@@ -466,7 +613,10 @@ fn pretty_unit(unit: &str) -> String {
     if unit == "1" || unit.is_empty() {
         return "–".into();
     }
-    unit.replace("^2", "²").replace("^3", "³")
+    unit.replace("^2", "²")
+        .replace("^3", "³")
+        .replace("^4", "⁴")
+        .replace('*', "·")
 }
 
 /// A file-name-safe version of `s`.
@@ -511,7 +661,8 @@ fn envelope(x: &[f64], y: &[f64], max_points: usize) -> (Vec<f64>, Vec<f64>) {
 
 /// Leaves out the values of `series` below `range` × their overall maximum (the stop band
 /// of the low-pass filter, round-off), so that a log axis shows the informative decades.
-fn limit_dynamic_range(mut series: Vec<Series>, range: f64) -> Vec<Series> {
+/// Returns the series and the names of those left with no value at all.
+fn limit_dynamic_range(mut series: Vec<Series>, range: f64) -> (Vec<Series>, Vec<String>) {
     let max = series
         .iter()
         .flat_map(|s| s.y.iter().copied())
@@ -526,7 +677,12 @@ fn limit_dynamic_range(mut series: Vec<Series>, range: f64) -> Vec<Series> {
             }
         }
     }
-    series
+    let blank = series
+        .iter()
+        .filter(|s| s.y.iter().all(|v| v.is_nan()))
+        .map(|s| s.name.clone())
+        .collect();
+    (series, blank)
 }
 
 /// A figure to draw, its data extracted from the tables.
@@ -557,6 +713,10 @@ struct Plotter<'a> {
     out: PathBuf,
     opts: PlotOptions,
     cases: &'a Cases,
+    /// The maxima figures' x axis, if the user chose it.
+    x: Option<String>,
+    /// Its scale.
+    x_scale: XScale,
     pending: Vec<Pending>,
 }
 
@@ -693,14 +853,7 @@ impl Plotter<'_> {
         for ((dir, pos, rails, point), curves) in figures {
             let series: Vec<Series> = curves
                 .into_iter()
-                .map(|(k, mut pts)| {
-                    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-                    Series {
-                        name: self.cases.label(k),
-                        x: pts.iter().map(|p| p.0).collect(),
-                        y: pts.iter().map(|p| p.1).collect(),
-                    }
-                })
+                .map(|(k, pts)| sorted_series(self.cases.label(k), pts))
                 .collect();
             let what = match point.as_str() {
                 "rail" => "rail, driving point",
@@ -708,8 +861,17 @@ impl Plotter<'_> {
                 "sleeper_seat" => "sleeper under the rail seat",
                 other => other,
             };
+            let at = match pos.as_str() {
+                "midspan" => "at mid-span",
+                "sleeper" => "over a sleeper",
+                other => other,
+            };
+            let on = match rails.as_str() {
+                "both" => "both rails".to_string(),
+                other => format!("the {other} rail"),
+            };
             let title = format!(
-                "{}: {dir} receptance, {what}; load at {pos} on {rails} rail(s)",
+                "{}: {dir} receptance, {what}; load {at} on {on}",
                 self.cases.study
             );
             let stem = if several_rails {
@@ -749,13 +911,17 @@ impl Plotter<'_> {
         }
         let cases = self.cases;
         let params: Vec<&Param> = cases.params.iter().collect();
-        let numeric = params
-            .iter()
-            .filter(|p| p.numeric())
-            .fold(None::<&Param>, |best, p| match best {
-                Some(b) if b.distinct() >= p.distinct() => Some(b),
-                _ => Some(p),
-            });
+        let numeric =
+            match &self.x {
+                Some(x) => params.iter().copied().find(|p| p.name == *x),
+                None => params
+                    .iter()
+                    .filter(|p| p.numeric())
+                    .fold(None::<&Param>, |best, p| match best {
+                        Some(b) if b.distinct() >= p.distinct() => Some(b),
+                        _ => Some(p),
+                    }),
+            };
         let mut drawn = 0;
         for &(column, what) in KEY_MAXIMA {
             let Ok(col) = df.column(column) else {
@@ -791,30 +957,28 @@ impl Plotter<'_> {
                 let (lo, hi) = xs().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
                     (lo.min(v), hi.max(v))
                 });
-                let x_scale = if lo > 0.0 && hi / lo > 10.0 {
-                    Scale::Log
-                } else {
-                    Scale::Linear
+                let x_scale = match self.x_scale {
+                    XScale::Linear => Scale::Linear,
+                    XScale::Log => Scale::Log,
+                    XScale::Auto if lo > 0.0 && hi / lo > 10.0 => Scale::Log,
+                    XScale::Auto => Scale::Linear,
                 };
                 let series: Vec<Series> = groups
                     .into_iter()
-                    .map(|(name, mut pts)| {
-                        pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-                        Series {
-                            name: if name.is_empty() {
-                                what.to_string()
-                            } else {
-                                name
-                            },
-                            x: pts.iter().map(|p| p.0).collect(),
-                            y: pts.iter().map(|p| p.1).collect(),
-                        }
+                    .map(|(name, pts)| {
+                        let name = if name.is_empty() {
+                            what.to_string()
+                        } else {
+                            name
+                        };
+                        sorted_series(name, pts)
                     })
                     .collect();
                 let title = format!("{}: {what}", cases.study);
+                let x_label = x.axis_label();
                 let spec = PlotSpec {
                     title: &title,
-                    x_label: &x.name,
+                    x_label: &x_label,
                     y_label: &y_label,
                     x_scale,
                     y_scale: Scale::Linear,
@@ -1030,20 +1194,20 @@ impl Plotter<'_> {
         for (j, &(name, what)) in KEY_SIGNALS.iter().enumerate() {
             let series: Vec<Series> = curves
                 .range((j, 0)..(j + 1, 0))
-                .map(|(&(_, k), pts)| {
-                    let mut pts = pts.clone();
-                    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-                    Series {
-                        name: self.cases.label(k),
-                        x: pts.iter().map(|p| p.0).collect(),
-                        y: pts.iter().map(|p| p.1).collect(),
-                    }
-                })
+                .map(|(&(_, k), pts)| sorted_series(self.cases.label(k), pts.clone()))
                 .collect();
             if series.is_empty() {
                 continue;
             }
-            let series = limit_dynamic_range(series, PSD_DYNAMIC_RANGE);
+            let (series, blank) = limit_dynamic_range(series, PSD_DYNAMIC_RANGE);
+            if !blank.is_empty() {
+                eprintln!(
+                    "note: psd_{name}: no curve for {} (below {PSD_DYNAMIC_RANGE:e} of the \
+                     largest PSD everywhere: numerically zero, e.g. lateral motion on a \
+                     smooth track); listed in the legend",
+                    blank.join("; ")
+                );
+            }
             let unit = pretty_unit(units.get(&j).map_or("", String::as_str));
             let title = format!("{}: PSD of {what}", self.cases.study);
             let x_label = format!("frequency ({f_unit})");
@@ -1058,6 +1222,16 @@ impl Plotter<'_> {
             self.line(&format!("psd_{}", file_part(name)), &spec, series, false);
         }
         Ok(())
+    }
+}
+
+/// A curve through `pts`, sorted by x.
+fn sorted_series(name: String, mut pts: Vec<(f64, f64)>) -> Series {
+    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+    Series {
+        name,
+        x: pts.iter().map(|p| p.0).collect(),
+        y: pts.iter().map(|p| p.1).collect(),
     }
 }
 
@@ -1154,6 +1328,7 @@ mod tests {
         assert_eq!(pretty_unit("m/s^2"), "m/s²");
         assert_eq!(pretty_unit("(m/s^2)^2/Hz"), "(m/s²)²/Hz");
         assert_eq!(pretty_unit("1"), "–");
+        assert_eq!(pretty_unit("N*s/m^3"), "N·s/m³");
         assert_eq!(file_part("a b/c"), "a_b_c");
     }
 
@@ -1162,6 +1337,7 @@ mod tests {
         let p = |name: &str, v: &[f64]| Param {
             name: name.into(),
             values: v.iter().map(|&x| Value::Num(x)).collect(),
+            unit: None,
         };
         let a = p("a", &[1.0, 2.0, 1.0, 2.0]);
         let b = p("b", &[10.0, 20.0, 10.0, 20.0]);

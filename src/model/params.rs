@@ -393,6 +393,66 @@ impl InvalidParam {
 }
 
 impl TrackParams {
+    /// The unit of the numeric leaf at dotted `path` (`ballast.vertical_stiffness` →
+    /// `N/m^3` with the `per_area` basis, `N/m` otherwise), as the field docs state;
+    /// `None` for counts, choices and paths that are not a leaf. Written in the ASCII form
+    /// of the tables' units (`m^4`, `N*s/m`).
+    pub fn unit_of(&self, path: &str) -> Option<&'static str> {
+        let per_area = self.ballast.basis == SupportBasis::PerArea;
+        Some(match path {
+            "layout.spacing"
+            | "rail.height"
+            | "rail.foot_width"
+            | "rail.neutral_axis_height"
+            | "pad.length"
+            | "sleeper.length"
+            | "sleeper.width"
+            | "sleeper.height"
+            | "sleeper.rail_seat_offset"
+            | "ballast.support_length" => "m",
+            "rail.young_modulus" | "sleeper.young_modulus" => "Pa",
+            "rail.mass_per_length" => "kg/m",
+            "rail.density" => "kg/m^3",
+            "rail.i_vertical" | "rail.i_lateral" | "rail.polar_moment" => "m^4",
+            "rail.torsional_stiffness" => "N*m^2/rad",
+            "rail.rayleigh_alpha" | "sleeper.rayleigh_alpha" => "1/s",
+            "rail.rayleigh_beta" | "sleeper.rayleigh_beta" => "s",
+            "rail.poisson_ratio"
+            | "rail.shear_coefficient"
+            | "rail.loss_factor"
+            | "sleeper.poisson_ratio"
+            | "sleeper.loss_factor" => "1",
+            "pad.longitudinal_stiffness"
+            | "pad.lateral_stiffness"
+            | "pad.vertical_stiffness"
+            | "ballast.shear_stiffness" => "N/m",
+            "pad.longitudinal_damping"
+            | "pad.lateral_damping"
+            | "pad.vertical_damping"
+            | "ballast.shear_damping" => "N*s/m",
+            "sleeper.mass" => "kg",
+            "ballast.vertical_stiffness"
+            | "ballast.lateral_stiffness"
+            | "ballast.longitudinal_stiffness" => {
+                if per_area {
+                    "N/m^3"
+                } else {
+                    "N/m"
+                }
+            }
+            "ballast.vertical_damping"
+            | "ballast.lateral_damping"
+            | "ballast.longitudinal_damping" => {
+                if per_area {
+                    "N*s/m^3"
+                } else {
+                    "N*s/m"
+                }
+            }
+            _ => return None,
+        })
+    }
+
     /// Parses a TOML override file: only the keys present change the defaults.
     pub fn from_toml_str(text: &str) -> Result<Self, toml::de::Error> {
         toml::from_str(text)
@@ -542,6 +602,21 @@ impl TrackParams {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn units_follow_the_field_docs_and_the_support_basis() {
+        let mut p = TrackParams::default();
+        assert_eq!(p.unit_of("ballast.vertical_stiffness"), Some("N/m^3"));
+        assert_eq!(p.unit_of("ballast.lateral_damping"), Some("N*s/m^3"));
+        assert_eq!(p.unit_of("pad.vertical_stiffness"), Some("N/m"));
+        assert_eq!(p.unit_of("rail.i_vertical"), Some("m^4"));
+        assert_eq!(p.unit_of("sleeper.beam_elements"), None);
+        assert_eq!(p.unit_of("sleeper.kind"), None);
+        assert_eq!(p.unit_of("no.such"), None);
+        p.ballast.basis = SupportBasis::PerSleeper;
+        assert_eq!(p.unit_of("ballast.vertical_stiffness"), Some("N/m"));
+        assert_eq!(p.unit_of("ballast.vertical_damping"), Some("N*s/m"));
+    }
 
     #[test]
     fn defaults_validate_and_roundtrip_through_toml() {

@@ -18,6 +18,7 @@ use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
+use plotters::chart::MeshStyle;
 use plotters::coord::Shift;
 use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint, Ranged};
 use plotters::prelude::*;
@@ -448,6 +449,66 @@ fn legend_position(
     order.into_iter().nth(best).unwrap_or(UpperRight)
 }
 
+/// The chart frame shared by line and bar plots: margins, a y label area wide enough for
+/// the longest tick label of `y`, and the title (if any).
+fn chart_builder<'a, 'b, DB: DrawingBackend>(
+    root: &'a DrawingArea<DB, Shift>,
+    title: &str,
+    y: &Axis,
+) -> ChartBuilder<'a, 'b, DB> {
+    let y_label_chars = y
+        .major
+        .iter()
+        .map(|&v| y.label(v).chars().count())
+        .max()
+        .unwrap_or(1);
+    let mut builder = ChartBuilder::on(root);
+    builder
+        .margin(20)
+        .margin_right(40)
+        .x_label_area_size(75)
+        .y_label_area_size(55 + 13 * y_label_chars as u32);
+    if !title.is_empty() {
+        builder.caption(title, (FONT_FAMILY, title_font_size(title)));
+    }
+    builder
+}
+
+/// The title's font size: 30 px, smaller for a long title so that it fits the width
+/// (DejaVu Sans averages ~0.55 em a character).
+fn title_font_size(title: &str) -> u32 {
+    let chars = title.chars().count().max(1) as f64;
+    let fit = (WIDTH as f64 - 60.0) / (0.55 * chars);
+    fit.clamp(16.0, 30.0) as u32
+}
+
+/// Grid lines, axis and tick marks shared by line and bar plots.
+fn style_grid<'m, 'a, 'b, DB: DrawingBackend>(
+    mesh: &'m mut MeshStyle<'a, 'b, Axis, Axis, DB>,
+) -> &'m mut MeshStyle<'a, 'b, Axis, Axis, DB> {
+    mesh.bold_line_style(RGBColor(200, 200, 200).stroke_width(1))
+        .light_line_style(RGBColor(236, 236, 236).stroke_width(1))
+        .axis_style(BLACK.stroke_width(1))
+        .set_all_tick_mark_size(6)
+}
+
+/// The legend box of line and bar plots.
+fn draw_legend<'a, DB: DrawingBackend + 'a>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<Axis, Axis>>,
+    position: SeriesLabelPosition,
+    font: FontDesc<'_>,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    chart
+        .configure_series_labels()
+        .position(position)
+        .margin(15)
+        .legend_area_size(40)
+        .label_font(font)
+        .background_style(WHITE.mix(0.85))
+        .border_style(RGBColor(120, 120, 120))
+        .draw()
+}
+
 /// A line plot ready to draw.
 struct LineFigure<'a> {
     spec: &'a PlotSpec<'a>,
@@ -474,40 +535,19 @@ fn render<DB: DrawingBackend>(
 ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     root.fill(&WHITE)?;
     let label_font = (FONT_FAMILY, 22).into_font();
-    let y_label_chars = layout
-        .y
-        .major
-        .iter()
-        .map(|&v| layout.y.label(v).chars().count())
-        .max()
-        .unwrap_or(1);
-
-    let mut builder = ChartBuilder::on(root);
-    builder
-        .margin(20)
-        .margin_right(40)
-        .x_label_area_size(75)
-        .y_label_area_size(55 + 13 * y_label_chars as u32);
-    if !spec.title.is_empty() {
-        builder.caption(spec.title, (FONT_FAMILY, 30));
-    }
-    let mut chart = builder.build_cartesian_2d(layout.x.clone(), layout.y.clone())?;
+    let mut chart = chart_builder(root, spec.title, &layout.y)
+        .build_cartesian_2d(layout.x.clone(), layout.y.clone())?;
 
     let x_fmt = |v: &f64| layout.x.label(*v);
     let y_fmt = |v: &f64| layout.y.label(*v);
-    chart
-        .configure_mesh()
-        .x_desc(spec.x_label)
+    let mut mesh = chart.configure_mesh();
+    mesh.x_desc(spec.x_label)
         .y_desc(spec.y_label)
         .axis_desc_style((FONT_FAMILY, 24))
         .label_style(label_font.clone())
         .x_label_formatter(&x_fmt)
-        .y_label_formatter(&y_fmt)
-        .bold_line_style(RGBColor(200, 200, 200).stroke_width(1))
-        .light_line_style(RGBColor(236, 236, 236).stroke_width(1))
-        .axis_style(BLACK.stroke_width(1))
-        .set_all_tick_mark_size(6)
-        .draw()?;
+        .y_label_formatter(&y_fmt);
+    style_grid(&mut mesh).draw()?;
 
     for (i, (s, runs)) in series.iter().zip(&layout.runs).enumerate() {
         let c = colour(i);
@@ -531,15 +571,7 @@ fn render<DB: DrawingBackend>(
         }
     }
     if !series.is_empty() {
-        chart
-            .configure_series_labels()
-            .position(layout.legend.clone())
-            .margin(15)
-            .legend_area_size(40)
-            .label_font(label_font)
-            .background_style(WHITE.mix(0.85))
-            .border_style(RGBColor(120, 120, 120))
-            .draw()?;
+        draw_legend(&mut chart, layout.legend.clone(), label_font)?;
     }
     Ok(())
 }
@@ -637,16 +669,16 @@ fn bar_value_label(v: f64) -> String {
     let a = v.abs();
     if (1e-3..1e6).contains(&a) {
         let k = a.log10().floor() as i32;
-        let decimals = (2 - k).max(0) as usize;
-        let rounded = if k >= 3 {
-            let q = 10f64.powi(k - 2);
+        let decimals = (3 - k).max(0) as usize;
+        let rounded = if k >= 4 {
+            let q = 10f64.powi(k - 3);
             (v / q).round() * q
         } else {
             v
         };
         format!("{rounded:.decimals$}")
     } else {
-        let s = format!("{v:.2e}");
+        let s = format!("{v:.3e}");
         let (m, e) = s.split_once('e').unwrap_or((&s, "0"));
         format!("{m}×10{}", superscript(e))
     }
@@ -659,27 +691,11 @@ impl Figure for BarFigure<'_> {
     ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
         use plotters::style::text_anchor::{HPos, Pos, VPos};
         root.fill(&WHITE)?;
-        let y_label_chars = self
-            .y
-            .major
-            .iter()
-            .map(|&v| self.y.label(v).chars().count())
-            .max()
-            .unwrap_or(1);
         let n = self.categories.len();
         let category_font = (FONT_FAMILY, if n > 8 { 16 } else { 22 }).into_font();
         let label_font = (FONT_FAMILY, 22).into_font();
-
-        let mut builder = ChartBuilder::on(root);
-        builder
-            .margin(20)
-            .margin_right(40)
-            .x_label_area_size(75)
-            .y_label_area_size(55 + 13 * y_label_chars as u32);
-        if !self.spec.title.is_empty() {
-            builder.caption(self.spec.title, (FONT_FAMILY, 30));
-        }
-        let mut chart = builder.build_cartesian_2d(self.x.clone(), self.y.clone())?;
+        let mut chart = chart_builder(root, self.spec.title, &self.y)
+            .build_cartesian_2d(self.x.clone(), self.y.clone())?;
         let x_fmt = |v: &f64| {
             let i = v.floor();
             if i >= 0.0 && (i as usize) < n {
@@ -689,21 +705,16 @@ impl Figure for BarFigure<'_> {
             }
         };
         let y_fmt = |v: &f64| self.y.label(*v);
-        chart
-            .configure_mesh()
-            .disable_x_mesh()
+        let mut mesh = chart.configure_mesh();
+        mesh.disable_x_mesh()
             .x_desc(self.spec.x_label)
             .y_desc(self.spec.y_label)
             .axis_desc_style((FONT_FAMILY, 24))
             .x_label_style(category_font)
             .y_label_style(label_font.clone())
             .x_label_formatter(&x_fmt)
-            .y_label_formatter(&y_fmt)
-            .bold_line_style(RGBColor(200, 200, 200).stroke_width(1))
-            .light_line_style(RGBColor(236, 236, 236).stroke_width(1))
-            .axis_style(BLACK.stroke_width(1))
-            .set_all_tick_mark_size(6)
-            .draw()?;
+            .y_label_formatter(&y_fmt);
+        style_grid(&mut mesh).draw()?;
 
         let m = self.series.len();
         let n_bars: usize = self
@@ -753,15 +764,7 @@ impl Figure for BarFigure<'_> {
             BLACK.stroke_width(1),
         )))?;
         if show_bar_legend(self.series) {
-            chart
-                .configure_series_labels()
-                .position(self.legend.clone())
-                .margin(15)
-                .legend_area_size(40)
-                .label_font(label_font)
-                .background_style(WHITE.mix(0.85))
-                .border_style(RGBColor(120, 120, 120))
-                .draw()?;
+            draw_legend(&mut chart, self.legend.clone(), label_font)?;
         }
         Ok(())
     }
@@ -1376,11 +1379,13 @@ mod tests {
 
     #[test]
     fn bar_value_labels() {
-        assert_eq!(bar_value_label(81234.0), "81200");
-        assert_eq!(bar_value_label(1.234), "1.23");
-        assert_eq!(bar_value_label(0.001234), "0.00123");
+        // Four significant digits: sleeper types differ in the fourth (118.5 / 118.1 kN).
+        assert_eq!(bar_value_label(118_456.0), "118500");
+        assert_eq!(bar_value_label(81234.0), "81230");
+        assert_eq!(bar_value_label(1.2344), "1.234");
+        assert_eq!(bar_value_label(0.0012344), "0.001234");
         assert_eq!(bar_value_label(0.0), "0");
-        assert_eq!(bar_value_label(1.234e-5), "1.23×10⁻⁵");
+        assert_eq!(bar_value_label(1.2344e-5), "1.234×10⁻⁵");
         assert_eq!(bar_value_label(-2000.0), "-2000");
     }
 

@@ -21,6 +21,8 @@
 //! `seed`, `repeat`, one typed column per varied parameter (named by its path),
 //! `reused` (true when the results were complete from an earlier run and skipped this
 //! time), `wall_time_s` (elapsed time of the case; cases share the cores) and `error`.
+//! Units are in the schema metadata: `wall_time_s` and each varied parameter that has one
+//! (`ballast.vertical_stiffness`: `N/m^3`, `time.speed`: `km/h`).
 
 pub mod case;
 mod progress;
@@ -429,13 +431,19 @@ fn write_tables(
         ("study", study.name.clone()),
         ("manifest_sha256", study.manifest_hash()),
     ];
-    write_parquet(
-        &out.join("cases.parquet"),
-        &mut df,
-        &[("wall_time_s", "s")],
-        &meta,
-    )
-    .map_err(|e| fail(e.to_string()))?;
+    // Units: wall time, and each varied parameter's where every case agrees on it (a
+    // ballast stiffness is N/m³ or N/m by the case's basis).
+    let mut units: Vec<(&str, &str)> = vec![("wall_time_s", "s")];
+    for p in &paths {
+        let mut of_cases = cases.iter().map(|c| c.unit_of(p));
+        if let Some(Some(u)) = of_cases.next()
+            && of_cases.all(|v| v == Some(u))
+        {
+            units.push((p.as_str(), u));
+        }
+    }
+    write_parquet(&out.join("cases.parquet"), &mut df, &units, &meta)
+        .map_err(|e| fail(e.to_string()))?;
     // Result tables: the parts of ok cases, in case order.
     let mut by_table: BTreeMap<String, Vec<DataFrame>> = BTreeMap::new();
     for (c, r) in cases.iter().zip(records) {

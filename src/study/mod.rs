@@ -327,6 +327,14 @@ pub struct Case {
 }
 
 impl Case {
+    /// The unit of the parameter at `path` in this case (track parameters and `time.*`),
+    /// if it has one: see [`TrackParams::unit_of`].
+    pub fn unit_of(&self, path: &str) -> Option<&'static str> {
+        self.params
+            .unit_of(path)
+            .or_else(|| TimeOptions::unit_of(path))
+    }
+
     /// Rows this case adds to `receptance.parquet`: frequencies × directions × positions
     /// × 3 response points (rail, sleeper centroid, sleeper seat). 0 for other kinds.
     pub fn estimated_receptance_rows(&self) -> usize {

@@ -300,6 +300,19 @@ pub(crate) fn parse_irregularity(text: &str) -> Result<Option<IrregularitySpec>,
 }
 
 impl TimeOptions {
+    /// The unit of the numeric option `time.<name>` (`time.speed` → `km/h`), in the ASCII
+    /// form of the tables' units; `None` for the others.
+    pub fn unit_of(path: &str) -> Option<&'static str> {
+        Some(match path.strip_prefix("time.")? {
+            "speed" => "km/h",
+            "dt" | "psd_segment" => "s",
+            "margin" | "lead_in" | "run_up" => "m",
+            "lowpass" => "Hz",
+            "tolerance" => "N",
+            _ => return None,
+        })
+    }
+
     /// Speed, m/s.
     pub fn speed_m_per_s(&self) -> f64 {
         self.speed / 3.6

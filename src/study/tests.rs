@@ -433,7 +433,9 @@ fn receptance_ids_did_not_change_with_time_studies() {
             "3b6076f4ecd9fb9b"
         ]
     );
-    let quick = Study::from_str(crate::cli::DEFAULT_STUDY, Path::new("quick.toml")).unwrap();
+    // The receptance quick study of ballast 0.1 (studies/quick.toml before it became a
+    // time study): its ids must not change.
+    let quick = Study::from_str(RECEPTANCE_QUICK, Path::new("quick.toml")).unwrap();
     assert_eq!(
         ids(&quick),
         ["a42a5dc76740aecb", "1790c69dfbdaad21", "34d4d7d069ecc3c0"]
@@ -667,3 +669,29 @@ fn irregularity_files_are_relative_to_the_manifest_and_hashed() {
     let changed = Study::load(&moved.path().join("m.toml")).unwrap();
     assert_ne!(ids(&changed), ids(&s));
 }
+
+/// studies/quick.toml as it was when it was a receptance study (ids pinned above).
+const RECEPTANCE_QUICK: &str = r#"# The quick study: what `ballast run` computes when given no manifest (it is built into
+# the program). The three sleeper models, vertical and lateral receptances at mid-span
+# and over a sleeper, on a 40-sleeper track; about a minute on 2 cores.
+#
+#     ballast plan studies/quick.toml
+#     ballast run  studies/quick.toml     # results in results/quick/
+
+[study]
+name = "quick"
+description = "Receptances of the rigid, beam and solid sleeper models (vertical and lateral, mid-span and over a sleeper), 40 sleepers, 120 frequencies 5-3000 Hz"
+kind = "receptance"
+
+[base]
+# A shorter track than the default 60 sleepers, so that the study is quick; the probes
+# are still 11.7 m from the free rail ends.
+"layout.sleepers" = 40
+"receptance.frequencies" = { start = 5.0, stop = 3000.0, count = 120, spacing = "log" }
+"receptance.directions" = ["vertical", "lateral"]
+"receptance.positions" = ["midspan", "sleeper"]
+"receptance.rails" = "both"
+
+[grid]
+"sleeper.kind" = ["rigid", "beam", "solid"]
+"#;

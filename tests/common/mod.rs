@@ -63,3 +63,28 @@ pub fn peak_frequency(f: &[f64], y: &[f64]) -> f64 {
     let off = 0.5 * (a - c) / denom;
     f[i] + off * (f[i + 1] - f[i - 1]) / 2.0
 }
+
+/// A fresh directory `<CARGO_TARGET_TMPDIR>/<group>/<prefix>-XXXX` that outlives the test
+/// (so a failure can be inspected); directories of the group older than an hour, left by
+/// earlier test runs, are removed first. `cargo clean` removes them all.
+pub fn scratch_dir(group: &str, prefix: &str) -> std::path::PathBuf {
+    use std::time::{Duration, SystemTime};
+    let root = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(group);
+    std::fs::create_dir_all(&root).unwrap();
+    for e in std::fs::read_dir(&root).unwrap().flatten() {
+        let old = e
+            .metadata()
+            .and_then(|m| m.modified())
+            .ok()
+            .and_then(|t| SystemTime::now().duration_since(t).ok())
+            .is_some_and(|age| age > Duration::from_secs(3600));
+        if old {
+            let _ = std::fs::remove_dir_all(e.path());
+        }
+    }
+    tempfile::Builder::new()
+        .prefix(&format!("{prefix}-"))
+        .tempdir_in(&root)
+        .unwrap()
+        .keep()
+}
