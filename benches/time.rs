@@ -15,7 +15,7 @@ use ballast::model::params::{SleeperKind, TrackParams};
 use ballast::model::track::TrackModel;
 use ballast::model::vehicle::VehicleParams;
 use ballast::solve::time::scheme::Coefficients;
-use ballast::solve::time::track::EffectiveFactor;
+use ballast::solve::time::track::{EffectiveFactor, TrackStepper};
 use ballast::solve::time::{TimeInput, simulate};
 use ballast::study::{Scheme, TimeOptions};
 use std::time::Instant;
@@ -28,9 +28,9 @@ fn main() {
         .filter(|a| !a.starts_with("--"))
         .collect();
     println!(
-        "| sleepers | DOF | L nonzeros | one solve (µs) | step (µs) | solves/step | solve share (µs) | contact (µs) | bookkeeping (µs) | step / one solve | whole case (s) |"
+        "| sleepers | DOF | L nonzeros | M + C nonzeros (lower) | one solve (µs) | history rhs (µs) | (solve + rhs) / solve | step (µs) | solves/step | solve share (µs) | contact (µs) | bookkeeping (µs) | step / one solve | whole case (s) |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for kind in SleeperKind::ALL {
         if !filter.is_empty() && !filter.iter().any(|f| kind.to_string().contains(f.as_str())) {
             continue;
@@ -57,6 +57,34 @@ fn main() {
                 t.elapsed().as_secs_f64() / 100.0
             })
             .fold(f64::INFINITY, f64::min);
+        // The history right-hand side −M a_h − C v_h that every implicit step must form
+        // (TrackStepper::prepare: the predictors and one pass over M and C): with the
+        // solve, the least a step of this formulation can cost.
+        let sys = &model.matrices;
+        let (cp, ri) = (sys.symbolic.col_ptr(), sys.symbolic.row_idx());
+        let lower_nnz = |v: &[f64]| {
+            (0..sys.n())
+                .map(|j| {
+                    (cp[j]..cp[j + 1])
+                        .filter(|&p| ri[p] >= j && v[p] != 0.0)
+                        .count()
+                })
+                .sum::<usize>()
+        };
+        let mc_nnz = lower_nnz(&sys.m) + lower_nnz(&sys.c);
+        let coef = Coefficients::new(Scheme::Houbolt, opts.dt);
+        let x0: Vec<f64> = (0..model.ndof()).map(|i| 1e-4 * (i as f64).sin()).collect();
+        let mut stepper = TrackStepper::new(&model, factor, coef, &x0);
+        let rhs = (0..5)
+            .map(|_| {
+                let t = Instant::now();
+                for _ in 0..100 {
+                    stepper.prepare();
+                }
+                t.elapsed().as_secs_f64() / 100.0
+            })
+            .fold(f64::INFINITY, f64::min);
+        std::hint::black_box(&stepper.rhs_hist);
         let t = Instant::now();
         let r = simulate(&TimeInput {
             track: &track,
@@ -71,10 +99,13 @@ fn main() {
         let us = |d: std::time::Duration| d.as_secs_f64() / n * 1e6;
         let step = us(r.timing.solve) + us(r.timing.contact) + us(r.timing.bookkeeping);
         println!(
-            "| {kind} | {} | {} | {:.0} | {:.0} | {:.2} | {:.0} | {:.0} | {:.0} | {:.2} | {:.1} |",
+            "| {kind} | {} | {} | {} | {:.0} | {:.0} | {:.2} | {:.0} | {:.2} | {:.0} | {:.0} | {:.0} | {:.2} | {:.1} |",
             r.track_dofs,
             r.factor_nonzeros,
+            mc_nnz,
             one_solve * 1e6,
+            rhs * 1e6,
+            (one_solve + rhs) / one_solve,
             step,
             r.solves as f64 / n,
             us(r.timing.solve),
