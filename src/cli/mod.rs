@@ -4,6 +4,7 @@
 //! (arguments, parameter files, manifests) — nothing is written then; 130 interrupted by
 //! SIGINT/SIGTERM (the tables are consistent; rerun to finish).
 
+mod cluster;
 mod irregularity;
 mod receptance;
 mod study;
@@ -30,6 +31,15 @@ pub enum Command {
     Run(study::RunArgs),
     /// List the cases of a study manifest without solving anything.
     Plan(study::PlanArgs),
+    /// Build a study's tables from the parts of its (sharded) runs; name the cases that
+    /// are missing or failed (exit code 1 if any).
+    Merge(cluster::MergeArgs),
+    /// Count a study's done / failed / missing / running cases from its results directory
+    /// (the runner's records and markers; never asks a scheduler).
+    Status(cluster::StatusArgs),
+    /// Submit a study to a cluster: a Slurm array job of shards plus a dependent merge
+    /// job; only the shards with missing cases on a resubmission.
+    Submit(cluster::SubmitArgs),
     /// Receptance (frequency response) of the track for unit point loads on the rails:
     /// writes receptance.parquet and log-log plots.
     Receptance(receptance::ReceptanceArgs),
@@ -73,12 +83,16 @@ impl CliError {
 }
 
 /// Runs a parsed command line; returns the exit code of a successful run (0, or for
-/// `run` 1 when some case failed and 130 when interrupted).
+/// `run` 1 when some case failed and 130 when interrupted, for `merge` 1 when some case
+/// failed or is missing).
 pub fn run(cli: Cli) -> Result<i32, CliError> {
     faer::set_global_parallelism(faer::Par::Seq);
     match cli.command {
         Command::Run(a) => study::run_run(a),
         Command::Plan(a) => study::run_plan(a).map(|()| 0),
+        Command::Merge(a) => cluster::run_merge(a),
+        Command::Status(a) => cluster::run_status(a),
+        Command::Submit(a) => cluster::run_submit(a),
         Command::Receptance(a) => receptance::run_receptance(a).map(|()| 0),
         Command::Matrices(a) => receptance::run_matrices(a).map(|()| 0),
         Command::Irregularity(a) => irregularity::run_irregularity(a).map(|()| 0),

@@ -1,7 +1,7 @@
 //! `ballast plan` and `ballast run`: study manifests.
 
 use super::CliError;
-use crate::runner::{RunOptions, STOP, Status, run_study};
+use crate::runner::{RunOptions, STOP, Shard, Status, run_study};
 use crate::study::{Study, StudyKind};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::Ordering;
@@ -34,9 +34,14 @@ pub struct RunArgs {
     /// Plain one-line-per-case progress, no bars.
     #[arg(long)]
     pub quiet: bool,
+    /// Run only shard I of N (0 <= I < N): the cases whose index k has k mod N = I. Writes
+    /// the case parts and the shard's own tables under shards/, never the top-level
+    /// tables (`ballast merge` builds those).
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<Shard>,
 }
 
-fn load(manifest: Option<&Path>) -> Result<Study, CliError> {
+pub(super) fn load(manifest: Option<&Path>) -> Result<Study, CliError> {
     match manifest {
         Some(p) => Study::load(p),
         None => Study::from_str(DEFAULT_STUDY, Path::new("studies/quick.toml (built in)")),
@@ -111,7 +116,7 @@ pub fn run_plan(a: PlanArgs) -> Result<(), CliError> {
 
 /// Installs the SIGINT/SIGTERM handler: the first signal stops new cases from
 /// starting; a second one exits at once (the finished cases' parts are on disk).
-fn install_signal_handler() {
+pub(super) fn install_signal_handler() {
     let _ = ctrlc::set_handler(|| {
         if STOP.swap(true, Ordering::SeqCst) {
             std::process::exit(130);
@@ -130,19 +135,46 @@ pub fn run_run(a: RunArgs) -> Result<i32, CliError> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("results").join(&study.name));
+    if let Some(s) = a.shard {
+        let other: Vec<String> = crate::runner::shard::existing_counts(&out)
+            .into_iter()
+            .filter(|&n| n != s.count)
+            .map(|n| n.to_string())
+            .collect();
+        if !other.is_empty() {
+            return Err(CliError::Input(format!(
+                "--shard {s}: {} already holds the tables of a split into {} shards; the \
+                 shards of one directory must share one count (their files are read \
+                 together), so use that count, or remove {} to split differently",
+                out.display(),
+                other.join(" and "),
+                out.join("shards").display()
+            )));
+        }
+    }
     install_signal_handler();
     let opts = RunOptions {
         jobs: a.jobs,
         out: out.clone(),
         force: a.force,
         quiet: a.quiet,
+        shard: a.shard,
     };
-    eprintln!(
-        "study {}: {} cases → {}",
-        study.name,
-        study.case_count(),
-        out.display()
-    );
+    match a.shard {
+        None => eprintln!(
+            "study {}: {} cases → {}",
+            study.name,
+            study.case_count(),
+            out.display()
+        ),
+        Some(s) => eprintln!(
+            "study {}: shard {s}, {} of {} cases → {}",
+            study.name,
+            s.case_indices(study.case_count()).count(),
+            study.case_count(),
+            out.display()
+        ),
+    }
     let (summary, records) =
         run_study(&study, &opts).map_err(|e| CliError::Failed(e.to_string()))?;
     let failed = records
@@ -167,6 +199,13 @@ pub fn run_run(a: RunArgs) -> Result<i32, CliError> {
     if summary.interrupted {
         eprintln!("interrupted; run the same command again to finish the study");
     }
-    eprintln!("tables in {}", out.display());
+    match a.shard {
+        None => eprintln!("tables in {}", out.display()),
+        Some(_) => eprintln!(
+            "shard tables in {} (`ballast merge {}` builds the study's tables)",
+            out.join("shards").display(),
+            out.display()
+        ),
+    }
     Ok(summary.exit_code(failed))
 }

@@ -11,7 +11,15 @@
 //!   rebuilt from the parts of the cases in the manifest, in case order, at the end of
 //!   every run (also an interrupted one), so stale cases never mix in and a crash never
 //!   leaves a torn table;
-//! - `manifest.toml` (the manifest as resolved) and `provenance.json`.
+//! - `manifest.toml` (the manifest as resolved) and `provenance.json`;
+//! - `parts/running/<case-id>.json`: a marker (host, pid, start time, Slurm job and task)
+//!   that exists while the case runs: created when it starts, removed once its record is
+//!   written. `ballast status` counts running cases from these without asking a scheduler;
+//!   a marker left by a killed process is stale (its pid is dead on its host).
+//!
+//! A sharded run (`--shard I/N`, see [`shard`]) runs only its share of the cases and writes
+//! its tables under `shards/` instead of the top level; [`merge_study`] builds the
+//! top-level tables from the parts afterwards, exactly as an unsharded run would.
 //!
 //! A rerun skips complete cases with the same id (ids hash the resolved parameters and the
 //! model version) and reruns the rest; `--force` reruns all.
@@ -24,6 +32,9 @@
 
 pub mod case;
 mod progress;
+pub mod shard;
+
+pub use progress::describe;
 
 use crate::output::atomic::write_bytes_atomic;
 use crate::output::parquet::{read_parquet, write_parquet};
@@ -31,6 +42,7 @@ use crate::study::{Case, Study, VariedValue};
 use case::{CaseOutput, execute};
 use polars::prelude::{Column, DataFrame};
 use serde::{Deserialize, Serialize};
+pub use shard::Shard;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -50,6 +62,8 @@ pub struct RunOptions {
     pub force: bool,
     /// Plain one-line-per-case progress even on a terminal.
     pub quiet: bool,
+    /// Run only this shard's cases and write its tables under `shards/`.
+    pub shard: Option<Shard>,
 }
 
 /// Final state of a case in `cases.parquet`.
@@ -132,10 +146,15 @@ fn status_path(out: &Path, id: &str) -> PathBuf {
     parts_dir(out, "status").join(format!("{id}.json"))
 }
 
+/// The record of a case, whatever its status, if a readable one is on disk.
+pub fn read_record(out: &Path, id: &str) -> Option<CaseRecord> {
+    let text = std::fs::read_to_string(status_path(out, id)).ok()?;
+    serde_json::from_str(&text).ok()
+}
+
 /// The record of a case whose results are complete on disk, if any.
 pub fn complete_record(out: &Path, id: &str) -> Option<CaseRecord> {
-    let text = std::fs::read_to_string(status_path(out, id)).ok()?;
-    let rec: CaseRecord = serde_json::from_str(&text).ok()?;
+    let rec = read_record(out, id)?;
     let parts_ok = rec
         .tables
         .iter()
@@ -169,8 +188,84 @@ fn panic_message(p: &(dyn std::any::Any + Send)) -> String {
     }
 }
 
-/// Runs one case with failure isolation; writes its parts and its record.
-fn run_case(out: &Path, case: &Case) -> Result<CaseRecord, RunError> {
+/// What `parts/running/<case-id>.json` holds while a case runs.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct RunningMarker {
+    /// Case id.
+    pub id: String,
+    /// Host name of the process running the case.
+    pub host: String,
+    /// Its process id.
+    pub pid: u32,
+    /// When the case started (RFC 3339, UTC).
+    pub start_time: String,
+    /// `SLURM_JOB_ID`, when run by Slurm.
+    pub slurm_job_id: Option<String>,
+    /// `SLURM_ARRAY_JOB_ID`, when run by a Slurm array job.
+    pub slurm_array_job_id: Option<String>,
+    /// `SLURM_ARRAY_TASK_ID`, when run by a Slurm array job.
+    pub slurm_array_task_id: Option<String>,
+    /// The shard (`I/N`) of the run, if sharded.
+    pub shard: Option<String>,
+}
+
+impl RunningMarker {
+    /// Whether the process that wrote the marker is known to be gone: it ran on this host
+    /// and no process has its pid any more. A marker of another host cannot be checked
+    /// without asking that host (or the scheduler), so it counts as alive.
+    pub fn is_stale(&self) -> bool {
+        self.host == this_host() && !Path::new(&format!("/proc/{}", self.pid)).exists()
+    }
+}
+
+fn this_host() -> String {
+    gethostname::gethostname().to_string_lossy().into_owned()
+}
+
+fn running_path(out: &Path, id: &str) -> PathBuf {
+    parts_dir(out, "running").join(format!("{id}.json"))
+}
+
+/// The running marker of a case, if any.
+pub fn read_running(out: &Path, id: &str) -> Option<RunningMarker> {
+    let text = std::fs::read_to_string(running_path(out, id)).ok()?;
+    serde_json::from_str(&text).ok()
+}
+
+fn write_running(out: &Path, case: &Case, shard: Option<Shard>) -> Result<(), RunError> {
+    let env = |k: &str| std::env::var(k).ok();
+    let marker = RunningMarker {
+        id: case.id.clone(),
+        host: this_host(),
+        pid: std::process::id(),
+        start_time: humantime::format_rfc3339_seconds(SystemTime::now()).to_string(),
+        slurm_job_id: env("SLURM_JOB_ID"),
+        slurm_array_job_id: env("SLURM_ARRAY_JOB_ID"),
+        slurm_array_task_id: env("SLURM_ARRAY_TASK_ID"),
+        shard: shard.map(|s| s.to_string()),
+    };
+    let bytes = serde_json::to_vec_pretty(&marker).expect("marker serializes");
+    write_bytes_atomic(&running_path(out, &case.id), &bytes).map_err(|e| {
+        RunError(format!(
+            "writing the running marker of case {}: {e}",
+            case.id
+        ))
+    })
+}
+
+/// Runs one case with failure isolation; writes its running marker, its parts, its record,
+/// and removes the marker.
+fn run_case(out: &Path, case: &Case, shard: Option<Shard>) -> Result<CaseRecord, RunError> {
+    write_running(out, case, shard)?;
+    let rec = compute_case(out, case)?;
+    // The record is on disk: the case is no longer running. A failure to remove the marker
+    // is harmless (status prefers the record).
+    let _ = std::fs::remove_file(running_path(out, &case.id));
+    Ok(rec)
+}
+
+/// Computes one case with failure isolation; writes its parts and its record.
+fn compute_case(out: &Path, case: &Case) -> Result<CaseRecord, RunError> {
     let t0 = Instant::now();
     let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| execute(case, out)));
     let (status, error, tables) = match result {
@@ -200,8 +295,8 @@ fn run_case(out: &Path, case: &Case) -> Result<CaseRecord, RunError> {
     Ok(rec)
 }
 
-/// Runs `study` with `opts`. Returns the summary and the final record of every case
-/// (None = pending).
+/// Runs `study` with `opts`. Returns the summary and the final record of every case of the
+/// study (None = pending, or not in the run's shard).
 pub fn run_study(
     study: &Study,
     opts: &RunOptions,
@@ -211,17 +306,22 @@ pub fn run_study(
     let cases = study.cases();
     std::fs::create_dir_all(&opts.out)
         .map_err(|e| RunError(format!("cannot create {}: {e}", opts.out.display())))?;
-    write_bytes_atomic(
-        &opts.out.join("manifest.toml"),
-        study.resolved_toml().as_bytes(),
-    )
-    .map_err(|e| RunError(format!("writing manifest.toml: {e}")))?;
+    let at = match opts.shard {
+        Some(s) => TablesAt::Shard(s),
+        None => TablesAt::Study,
+    };
+    write_manifest(study, &opts.out, at)?;
+    let selected: Vec<usize> = match opts.shard {
+        Some(s) => s.case_indices(cases.len()).collect(),
+        None => (0..cases.len()).collect(),
+    };
 
     let mut records: Vec<Option<CaseRecord>> = vec![None; cases.len()];
     let mut reused = vec![false; cases.len()];
     let mut summary = RunSummary::default();
     let mut todo = Vec::new();
-    for (k, case) in cases.iter().enumerate() {
+    for &k in &selected {
+        let case = &cases[k];
         match (!opts.force)
             .then(|| complete_record(&opts.out, &case.id))
             .flatten()
@@ -239,7 +339,7 @@ pub fn run_study(
         .build()
         .map_err(|e| RunError(format!("cannot start worker threads: {e}")))?;
     let threads = pool.current_num_threads();
-    let reporter = progress::Reporter::new(cases.len(), summary.skipped, opts.quiet);
+    let reporter = progress::Reporter::new(selected.len(), summary.skipped, opts.quiet);
     // Quiet panics: a failing case is reported through its record, not a backtrace.
     let hook = std::panic::take_hook();
     std::panic::set_hook(Box::new(|_| {}));
@@ -252,7 +352,7 @@ pub fn run_study(
                 }
                 let case = &cases[k];
                 let token = reporter.start(case);
-                let rec = run_case(&opts.out, case);
+                let rec = run_case(&opts.out, case, opts.shard);
                 if let Ok(r) = &rec {
                     reporter.finish(token, case, r);
                 }
@@ -277,8 +377,72 @@ pub fn run_study(
     }
     summary.interrupted = STOP.load(Ordering::SeqCst);
     summary.wall_time_s = t0.elapsed().as_secs_f64();
-    write_tables(study, &cases, &records, &reused, &opts.out)?;
+    let pick = |v: &[Option<CaseRecord>]| selected.iter().map(|&k| v[k].clone()).collect();
+    let shard_cases: Vec<Case> = selected.iter().map(|&k| cases[k].clone()).collect();
+    let shard_records: Vec<Option<CaseRecord>> = pick(&records);
+    let shard_reused: Vec<bool> = selected.iter().map(|&k| reused[k]).collect();
+    write_tables(
+        study,
+        &shard_cases,
+        &shard_records,
+        &shard_reused,
+        &opts.out,
+        at,
+    )?;
     let provenance = serde_json::json!({
+        "threads": threads,
+        "cases": selected.len(),
+        "done": summary.done,
+        "failed": summary.failed,
+        "skipped": summary.skipped,
+        "pending": summary.pending,
+        "interrupted": summary.interrupted,
+    });
+    write_provenance(
+        study,
+        &opts.out,
+        at,
+        started,
+        summary.wall_time_s,
+        provenance,
+    )?;
+    Ok((summary, records))
+}
+
+/// Where a run puts the study-wide files: the top level of the output directory (an
+/// unsharded run, `merge`), or a shard's own files under `shards/`.
+#[derive(Debug, Clone, Copy)]
+enum TablesAt {
+    Study,
+    Shard(Shard),
+}
+
+impl TablesAt {
+    /// The file of table (or `manifest`, `provenance`) `name` with extension `ext`.
+    fn file(self, out: &Path, name: &str, ext: &str) -> PathBuf {
+        match self {
+            TablesAt::Study => out.join(format!("{name}.{ext}")),
+            TablesAt::Shard(s) => s.file(out, name, ext),
+        }
+    }
+}
+
+fn write_manifest(study: &Study, out: &Path, at: TablesAt) -> Result<(), RunError> {
+    let path = at.file(out, "manifest", "toml");
+    write_bytes_atomic(&path, study.resolved_toml().as_bytes())
+        .map_err(|e| RunError(format!("writing {}: {e}", path.display())))
+}
+
+/// Writes `provenance.json` (or the shard's): what produced the tables, and `extra`.
+fn write_provenance(
+    study: &Study,
+    out: &Path,
+    at: TablesAt,
+    started: SystemTime,
+    wall_time_s: f64,
+    extra: serde_json::Value,
+) -> Result<(), RunError> {
+    let mut provenance = serde_json::json!({
         "ballast_version": env!("CARGO_PKG_VERSION"),
         "model_version": crate::study::MODEL_VERSION,
         "git_commit": env!("BALLAST_GIT_COMMIT"),
@@ -287,33 +451,118 @@ pub fn run_study(
         "study": study.name,
         "start_time": humantime::format_rfc3339_seconds(started).to_string(),
         "end_time": humantime::format_rfc3339_seconds(SystemTime::now()).to_string(),
-        "host": gethostname::gethostname().to_string_lossy(),
-        "threads": threads,
-        "cases": cases.len(),
-        "done": summary.done,
-        "failed": summary.failed,
-        "skipped": summary.skipped,
-        "pending": summary.pending,
-        "interrupted": summary.interrupted,
-        "wall_time_s": summary.wall_time_s,
+        "host": this_host(),
+        "wall_time_s": wall_time_s,
     });
+    if let TablesAt::Shard(s) = at {
+        provenance["shard"] = serde_json::json!({ "index": s.index, "count": s.count });
+        let env = |k: &str| std::env::var(k).ok();
+        provenance["slurm_job_id"] = env("SLURM_JOB_ID").into();
+        provenance["slurm_array_task_id"] = env("SLURM_ARRAY_TASK_ID").into();
+    }
+    if let (Some(p), serde_json::Value::Object(e)) = (provenance.as_object_mut(), extra) {
+        p.extend(e);
+    }
+    let path = at.file(out, "provenance", "json");
     write_bytes_atomic(
-        &opts.out.join("provenance.json"),
+        &path,
         serde_json::to_string_pretty(&provenance)
-            .unwrap()
+            .expect("provenance serializes")
             .as_bytes(),
     )
-    .map_err(|e| RunError(format!("writing provenance.json: {e}")))?;
-    Ok((summary, records))
+    .map_err(|e| RunError(format!("writing {}: {e}", path.display())))
 }
 
-/// A typed column of the varied parameter `name`: f64, i64, bool or string after the
-/// first case's value (a case lacking the parameter gives null).
-fn varied_column(name: &str, values: &[&VariedValue]) -> Column {
+/// Where a case of a study stands, from the files in its output directory only.
+#[derive(Debug, Clone)]
+pub enum CaseState {
+    /// Complete: an ok record and its parts.
+    Done,
+    /// The last run of the case failed, with this error.
+    Failed(String),
+    /// A process is running it (a live marker, or one of another host).
+    Running(RunningMarker),
+    /// Not run, or its results are incomplete; `stale` is the marker a killed process left.
+    Missing {
+        /// A marker whose process is dead.
+        stale: Option<RunningMarker>,
+    },
+}
+
+/// The state of every case of `study` in `out`, in case order. Reads the records and the
+/// running markers only (never a scheduler).
+pub fn case_states(study: &Study, out: &Path) -> Vec<CaseState> {
+    study
+        .case_list()
+        .iter()
+        .map(|c| {
+            if complete_record(out, &c.id).is_some() {
+                return CaseState::Done;
+            }
+            // A running marker wins over an old failed record: the case is being rerun.
+            match read_running(out, &c.id) {
+                Some(m) if !m.is_stale() => return CaseState::Running(m),
+                Some(m) => return CaseState::Missing { stale: Some(m) },
+                None => {}
+            }
+            match read_record(out, &c.id) {
+                Some(r) if r.status == Status::Failed => {
+                    CaseState::Failed(r.error.unwrap_or_default())
+                }
+                _ => CaseState::Missing { stale: None },
+            }
+        })
+        .collect()
+}
+
+/// Builds the study's top-level tables (`cases.parquet`, the result tables),
+/// `manifest.toml` and `provenance.json` in `out` from the case parts on disk, exactly as
+/// an unsharded run that found them would (the same [`write_tables`]), computing nothing.
+/// Idempotent: the same parts give the same bytes of every table. `reused` is true for
+/// every case with a record (its results come from an earlier run). Returns the record of
+/// every case (None = missing).
+pub fn merge_study(study: &Study, out: &Path) -> Result<Vec<Option<CaseRecord>>, RunError> {
+    let t0 = Instant::now();
+    let started = SystemTime::now();
+    let cases = study.cases();
+    let records: Vec<Option<CaseRecord>> = cases
+        .iter()
+        .map(|c| {
+            complete_record(out, &c.id)
+                .or_else(|| read_record(out, &c.id).filter(|r| r.status == Status::Failed))
+        })
+        .collect();
+    let reused: Vec<bool> = records.iter().map(Option::is_some).collect();
+    write_manifest(study, out, TablesAt::Study)?;
+    write_tables(study, &cases, &records, &reused, out, TablesAt::Study)?;
+    let count = |s: Status| records.iter().flatten().filter(|r| r.status == s).count();
+    let extra = serde_json::json!({
+        "merged": true,
+        "cases": cases.len(),
+        "done": count(Status::Ok),
+        "failed": count(Status::Failed),
+        "missing": records.iter().filter(|r| r.is_none()).count(),
+    });
+    write_provenance(
+        study,
+        out,
+        TablesAt::Study,
+        started,
+        t0.elapsed().as_secs_f64(),
+        extra,
+    )?;
+    Ok(records)
+}
+
+/// A typed column of the varied parameter `name`: f64, i64, bool or string after `sample`,
+/// the value of the study's first case (a case lacking the parameter gives null). The type
+/// comes from the whole study, not from `values`, so that the cases tables of all shards
+/// have one schema and can be read together.
+fn varied_column(name: &str, sample: Option<&VariedValue>, values: &[&VariedValue]) -> Column {
     fn typed<T>(values: &[&VariedValue], f: impl Fn(&VariedValue) -> Option<T>) -> Vec<Option<T>> {
         values.iter().map(|v| f(v)).collect()
     }
-    match values.first() {
+    match sample {
         Some(VariedValue::Float(_)) | None => Column::new(
             name.into(),
             typed(values, |v| match v {
@@ -347,13 +596,15 @@ fn varied_column(name: &str, values: &[&VariedValue]) -> Column {
     }
 }
 
-/// Rebuilds `cases.parquet` and every result table from the parts of `cases`.
+/// Rebuilds `cases.parquet` and every result table from the parts of `cases` (all the
+/// study's cases, or a shard's), at `at`.
 fn write_tables(
     study: &Study,
     cases: &[Case],
     records: &[Option<CaseRecord>],
     reused: &[bool],
     out: &Path,
+    at: TablesAt,
 ) -> Result<(), RunError> {
     let fail = |e: String| {
         RunError(format!(
@@ -364,7 +615,7 @@ fn write_tables(
     // cases.parquet
     let n = cases.len();
     let mut paths: Vec<String> = Vec::new();
-    for c in cases {
+    for c in study.case_list() {
         for (p, _) in &c.varied {
             if !paths.contains(p) {
                 paths.push(p.clone());
@@ -397,17 +648,16 @@ fn write_tables(
         ),
     ];
     let missing = VariedValue::Str(String::new());
-    for p in &paths {
-        let vals: Vec<&VariedValue> = cases
+    fn value_of<'a>(c: &'a Case, p: &str, missing: &'a VariedValue) -> &'a VariedValue {
+        c.varied
             .iter()
-            .map(|c| {
-                c.varied
-                    .iter()
-                    .find(|(q, _)| q == p)
-                    .map_or(&missing, |(_, v)| v)
-            })
-            .collect();
-        cols.push(varied_column(p, &vals));
+            .find(|(q, _)| q == p)
+            .map_or(missing, |(_, v)| v)
+    }
+    for p in &paths {
+        let vals: Vec<&VariedValue> = cases.iter().map(|c| value_of(c, p, &missing)).collect();
+        let sample = study.case_list().first().map(|c| value_of(c, p, &missing));
+        cols.push(varied_column(p, sample, &vals));
     }
     cols.push(Column::new("reused".into(), reused.to_vec()));
     cols.push(Column::new(
@@ -430,7 +680,7 @@ fn write_tables(
         ("manifest_sha256", study.manifest_hash()),
     ];
     write_parquet(
-        &out.join("cases.parquet"),
+        &at.file(out, "cases", "parquet"),
         &mut df,
         &[("wall_time_s", "s")],
         &meta,
@@ -465,7 +715,7 @@ fn write_tables(
         }
         df.align_chunks();
         write_parquet(
-            &out.join(format!("{}.parquet", table.name)),
+            &at.file(out, table.name, "parquet"),
             &mut df,
             table.units,
             &meta,

@@ -456,6 +456,9 @@ pub struct Study {
     pub kind: StudyKind,
     path: PathBuf,
     manifest_hash: String,
+    /// When the text is an unedited resolved manifest ([`Study::resolved_toml`]): the path
+    /// and hash of the manifest it was resolved from, which identify the study instead.
+    source: Option<(String, String)>,
     plan: Plan,
     cases: Vec<Case>,
 }
@@ -484,15 +487,28 @@ impl Study {
         let raw = raw::parse(text, &map)?;
         let plan = manifest::check(&raw, &map, &manifest_dir(path))?;
         let cases = manifest::expand(&plan)?;
-        Ok(Study {
+        let mut study = Study {
             name: plan.name.clone(),
             description: plan.description.clone(),
             kind: plan.kind,
             path: path.to_owned(),
             manifest_hash: sha256_hex(text.as_bytes()),
+            source: None,
             plan,
             cases,
-        })
+        };
+        // A resolved manifest that resolves to itself again, byte for byte, is an unedited
+        // copy (e.g. the one `ballast submit` freezes for the Slurm tasks): it is the same
+        // study as its source, so it carries the source's hash (in the tables' metadata,
+        // provenance and its own resolved form) and its runs give the same bytes as runs
+        // of the source. An edited copy is a manifest of its own.
+        if let Some(src) = resolved_source(text) {
+            study.source = Some(src);
+            if study.resolved_toml() != text {
+                study.source = None;
+            }
+        }
+        Ok(study)
     }
 
     /// The cases, in expansion order (see the module docs).
@@ -525,9 +541,13 @@ impl Study {
         &self.path
     }
 
-    /// SHA-256 of the manifest file's bytes, 64 hex digits.
+    /// SHA-256 of the manifest file's bytes, 64 hex digits (for an unedited resolved
+    /// manifest, that of the manifest it was resolved from).
     pub fn manifest_hash(&self) -> String {
-        self.manifest_hash.clone()
+        match &self.source {
+            Some((_, hash)) => hash.clone(),
+            None => self.manifest_hash.clone(),
+        }
     }
 
     /// Rows of `receptance.parquet` for the whole study.
@@ -559,8 +579,10 @@ impl Study {
             p.name,
             env!("CARGO_PKG_VERSION"),
             MODEL_VERSION,
-            self.path.display(),
-            self.manifest_hash
+            self.source
+                .as_ref()
+                .map_or_else(|| self.path.display().to_string(), |(p, _)| p.clone()),
+            self.manifest_hash()
         );
         let _ = writeln!(out, "[study]\nname = {}", q(&p.name));
         let _ = writeln!(out, "description = {}", q(&p.description));
@@ -616,6 +638,22 @@ impl Study {
         let _ = writeln!(out, "\n[repeats]\ncount = {}", p.repeats);
         out
     }
+}
+
+/// The source path and hash named by the header of a resolved manifest (its second line,
+/// `# Source: <path>, sha256 <hex>.`), if `text` starts like one.
+fn resolved_source(text: &str) -> Option<(String, String)> {
+    let mut lines = text.lines();
+    if !lines.next()?.starts_with("# Study ") {
+        return None;
+    }
+    let rest = lines
+        .next()?
+        .strip_prefix("# Source: ")?
+        .strip_suffix('.')?;
+    let (path, hash) = rest.rsplit_once(", sha256 ")?;
+    (hash.len() == 64 && hash.bytes().all(|b| b.is_ascii_hexdigit()))
+        .then(|| (path.to_owned(), hash.to_owned()))
 }
 
 /// The directory of the manifest at `path`, absolute if the current directory is known.

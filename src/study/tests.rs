@@ -373,6 +373,29 @@ fn resolved_toml_reproduces_the_cases() {
 }
 
 #[test]
+fn an_unedited_resolved_copy_is_the_same_study_and_an_edited_one_is_not() {
+    let s = study(
+        "[base]\n\"layout.sleepers\" = 12\n[grid]\n\"sleeper.kind\" = [\"rigid\", \"beam\"]\n",
+    );
+    let text = s.resolved_toml();
+    let copy = Study::from_str(&text, Path::new("elsewhere/manifest.toml")).unwrap();
+    // The copy names its source, so it resolves to itself byte for byte (a fixed point:
+    // runs of the copy write the same manifest.toml and metadata as runs of the source).
+    assert_eq!(copy.manifest_hash(), s.manifest_hash());
+    assert_eq!(copy.resolved_toml(), text);
+    assert_eq!(ids(&copy), ids(&s));
+    // An edited copy is a manifest of its own, with its own hash.
+    let edited = text.replace("\"layout.sleepers\" = 12", "\"layout.sleepers\" = 13");
+    assert_ne!(edited, text);
+    let e = Study::from_str(&edited, Path::new("elsewhere/manifest.toml")).unwrap();
+    assert_ne!(e.manifest_hash(), s.manifest_hash());
+    assert!(
+        e.resolved_toml()
+            .contains("# Source: elsewhere/manifest.toml, sha256 ")
+    );
+}
+
+#[test]
 fn study_kind_names() {
     assert_eq!(
         StudyKind::from_name("receptance"),
