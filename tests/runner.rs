@@ -1,10 +1,14 @@
 //! The study runner end to end through the CLI: determinism across thread counts, resume
 //! after SIGKILL and SIGINT, failure isolation, stale results, readable tables.
 
+#[path = "common/cli.rs"]
+mod cli;
+
 use ballast::output::parquet::{read_parquet, read_units};
+use cli::{ballast, column_str, run, stderr, write_manifest};
 use polars::prelude::DataFrame;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::path::Path;
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 const MANIFEST: &str = r#"
@@ -24,33 +28,6 @@ kind = "receptance"
 "ballast.vertical_stiffness" = [3e7, 6e7, 9e7]
 "#;
 
-fn write_manifest(dir: &Path, text: &str) -> PathBuf {
-    let p = dir.join("study.toml");
-    std::fs::write(&p, text).unwrap();
-    p
-}
-
-fn ballast(args: &[&str], env: &[(&str, &str)]) -> Output {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_ballast"));
-    c.args(args);
-    for (k, v) in env {
-        c.env(k, v);
-    }
-    c.output().unwrap()
-}
-
-fn run(manifest: &Path, out: &Path, extra: &[&str], env: &[(&str, &str)]) -> Output {
-    let mut args = vec![
-        "run",
-        manifest.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--quiet",
-    ];
-    args.extend_from_slice(extra);
-    ballast(&args, env)
-}
-
 fn table(out: &Path, name: &str) -> DataFrame {
     read_parquet(&out.join(format!("{name}.parquet"))).unwrap()
 }
@@ -63,20 +40,6 @@ fn column_f64(df: &DataFrame, c: &str) -> Vec<f64> {
         .iter()
         .map(|v| v.unwrap())
         .collect()
-}
-
-fn column_str(df: &DataFrame, c: &str) -> Vec<String> {
-    df.column(c)
-        .unwrap()
-        .str()
-        .unwrap()
-        .iter()
-        .map(|v| v.unwrap_or("").to_string())
-        .collect()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
 const CASES: usize = 6;

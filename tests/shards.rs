@@ -107,9 +107,9 @@ fn shards_partition_the_cases_write_disjoint_files_and_merge_to_the_unsharded_ta
     }
     // All shards' files in one directory (disjoint, so nothing is overwritten), merged.
     let merged = dir.path().join("merged");
-    for i in 0..3 {
+    for (i, files) in written.iter().enumerate() {
         let d = dir.path().join(format!("s{i}"));
-        for f in &written[i] {
+        for f in files {
             let to = merged.join(f);
             std::fs::create_dir_all(to.parent().unwrap()).unwrap();
             std::fs::copy(d.join(f), to).unwrap();

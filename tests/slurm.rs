@@ -92,6 +92,11 @@ fn wait_for_merge(out: &Path, timeout: Duration) -> Duration {
 }
 
 fn submit(m: &Path, out: &Path, extra: &[&str]) -> (String, String) {
+    submit_with_env(m, out, extra, &[])
+}
+
+/// `ballast submit`; `env` reaches the jobs too (sbatch exports the environment).
+fn submit_with_env(m: &Path, out: &Path, extra: &[&str], env: &[(&str, &str)]) -> (String, String) {
     let mut args = vec![
         "submit",
         m.to_str().unwrap(),
@@ -100,7 +105,7 @@ fn submit(m: &Path, out: &Path, extra: &[&str]) -> (String, String) {
         out.to_str().unwrap(),
     ];
     args.extend_from_slice(extra);
-    let o = ballast(&args, &[]);
+    let o = ballast(&args, env);
     assert_code(&o, 0);
     let text = stdout(&o);
     assert!(text.contains("watch: ballast status"), "{text}");
@@ -123,15 +128,23 @@ fn array_line(out: &Path) -> String {
         .to_string()
 }
 
+/// Skips (returns true) or fails when Slurm is not usable, see the module docs.
+fn skip_without_slurm() -> bool {
+    let Some(why) = slurm_unavailable() else {
+        return false;
+    };
+    let required = std::env::var("BALLAST_REQUIRE_SLURM").is_ok_and(|v| v == "1");
+    assert!(
+        !required,
+        "BALLAST_REQUIRE_SLURM=1 but Slurm is not usable: {why} (start it with .ci/slurm-up)"
+    );
+    eprintln!("skipped: no Slurm reachable: {why} (start one with .ci/slurm-up)");
+    true
+}
+
 #[test]
 fn slurm_array_job_merges_to_the_local_tables_bit_for_bit_and_resubmission_fills_the_gap() {
-    if let Some(why) = slurm_unavailable() {
-        let required = std::env::var("BALLAST_REQUIRE_SLURM").is_ok_and(|v| v == "1");
-        assert!(
-            !required,
-            "BALLAST_REQUIRE_SLURM=1 but Slurm is not usable: {why} (start it with .ci/slurm-up)"
-        );
-        eprintln!("skipped: no Slurm reachable: {why} (start one with .ci/slurm-up)");
+    if skip_without_slurm() {
         return;
     }
     let dir = tempfile::tempdir().unwrap();
@@ -184,4 +197,116 @@ fn slurm_array_job_merges_to_the_local_tables_bit_for_bit_and_resubmission_fills
             .unwrap();
     assert_eq!(prov["done"], 6);
     assert_eq!(prov["missing"], 0);
+}
+
+/// The running markers in `out`, as JSON.
+fn markers(out: &Path) -> Vec<serde_json::Value> {
+    files_under(&out.join("parts/running"))
+        .iter()
+        .filter(|f| f.ends_with(".json") && !f.starts_with('.'))
+        .filter_map(|f| std::fs::read_to_string(out.join("parts/running").join(f)).ok())
+        .filter_map(|t| serde_json::from_str(&t).ok())
+        .collect()
+}
+
+fn scancel(args: &[&str]) {
+    let o = Command::new("scancel").args(args).output().unwrap();
+    assert!(o.status.success(), "scancel {args:?}: {}", stderr(&o));
+}
+
+#[test]
+fn tasks_stopped_by_sigterm_or_killed_leave_consistent_outputs_and_a_resubmission_completes_them() {
+    if skip_without_slurm() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let m = write_manifest(dir.path(), MANIFEST);
+    let local = dir.path().join("local");
+    assert_code(&run(&m, &local, &["--jobs", "2"], &[]), 0);
+    // Slow cases (4 s each), two tasks of three cases; as a time limit does, task 0 gets
+    // SIGTERM (what Slurm sends first, --signal earlier) and task 1 SIGKILL (what it sends
+    // KillWait later), both while their first cases run.
+    let out = dir.path().join("cluster");
+    let (array, _) = submit_with_env(
+        &m,
+        &out,
+        &["--tasks", "2"],
+        &[("BALLAST_CASE_DELAY_MS", "4000")],
+    );
+    let t0 = Instant::now();
+    let pid_of_task_1 = loop {
+        let found = markers(&out);
+        let task = |t: &str| {
+            found
+                .iter()
+                .find(|mk| mk["slurm_array_task_id"] == t)
+                .map(|mk| mk["pid"].as_u64().unwrap())
+        };
+        if let (Some(_), Some(pid)) = (task("0"), task("1")) {
+            break pid;
+        }
+        assert!(
+            t0.elapsed() < Duration::from_secs(120),
+            "the two tasks did not start: {found:?}"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    scancel(&["--signal=TERM", "--full", &format!("{array}_0")]);
+    // Slurm's own cancel (and a time limit) starts with SIGTERM too and sends SIGKILL only
+    // KillWait (30 s) later; the process is killed directly here for the end state of a
+    // SIGKILL without waiting for it. Same host, so the marker's pid is the task's.
+    let o = Command::new("kill")
+        .args(["-KILL", &pid_of_task_1.to_string()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "kill: {}", stderr(&o));
+    wait_for_merge(&out, Duration::from_secs(300));
+    // The merge ran after both (afterany) and found cases missing.
+    let log0 = std::fs::read_to_string(out.join(format!("slurm/{array}_0.out"))).unwrap();
+    assert!(
+        log0.contains("interrupted"),
+        "task 0 did not see SIGTERM:\n{log0}"
+    );
+    let cases = frame(&out.join("cases.parquet"));
+    let status = column_str(&cases, "status");
+    let ok = status.iter().filter(|s| *s == "ok").count();
+    assert!(
+        ok < 6,
+        "the signals came too late to test anything: {status:?}"
+    );
+    assert!(
+        status.iter().all(|s| s == "ok" || s == "pending"),
+        "{status:?}"
+    );
+    // Consistent: the merged table holds exactly the ok cases, every part is whole.
+    let rows_per_case = 12 * 2 * 3;
+    assert_eq!(
+        frame(&out.join("receptance.parquet")).height(),
+        ok * rows_per_case
+    );
+    for f in files_under(&out.join("parts/receptance")) {
+        if f.ends_with(".parquet") && !f.starts_with('.') {
+            let p = out.join("parts/receptance").join(&f);
+            assert_eq!(frame(&p).height(), rows_per_case, "{f}");
+        }
+    }
+    // Task 0 stopped cleanly (no markers of it left); task 1's markers are stale.
+    let left = markers(&out);
+    assert!(
+        left.iter().all(|mk| mk["slurm_array_task_id"] == "1"),
+        "{left:?}"
+    );
+    let s = stdout(&ballast(&["status", out.to_str().unwrap()], &[]));
+    assert!(s.contains(", 0 running"), "{s}");
+    assert!(
+        !left.is_empty() && s.contains("stale running marker"),
+        "{s}"
+    );
+    // The resubmission (fast cases now) runs both incomplete shards and completes the study.
+    std::fs::remove_file(out.join("provenance.json")).unwrap();
+    submit(&m, &out, &[]);
+    assert_eq!(array_line(&out), "#SBATCH --array=0-1");
+    wait_for_merge(&out, Duration::from_secs(300));
+    assert_same_tables(&local, &out, &["receptance"]);
+    assert!(markers(&out).is_empty());
 }

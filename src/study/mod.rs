@@ -570,20 +570,6 @@ impl Study {
         let p = &self.plan;
         let mut out = String::new();
         let q = |s: &str| toml::Value::String(s.to_owned()).to_string();
-        let _ = writeln!(
-            out,
-            "# Study \"{}\" as resolved by ballast {} (model {}).\n\
-             # Source: {}, sha256 {}.\n\
-             # Every parameter is spelled out and every range expanded; this file is itself a\n\
-             # manifest, and gives the same cases with the same ids.\n",
-            p.name,
-            env!("CARGO_PKG_VERSION"),
-            MODEL_VERSION,
-            self.source
-                .as_ref()
-                .map_or_else(|| self.path.display().to_string(), |(p, _)| p.clone()),
-            self.manifest_hash()
-        );
         let _ = writeln!(out, "[study]\nname = {}", q(&p.name));
         let _ = writeln!(out, "description = {}", q(&p.description));
         let _ = writeln!(out, "kind = {}\n", q(p.kind.name()));
@@ -636,12 +622,28 @@ impl Study {
             }
         }
         let _ = writeln!(out, "\n[repeats]\ncount = {}", p.repeats);
-        out
+        // The body's own hash in the header tells an unedited copy from an edited one
+        // (see `Study::from_str`).
+        format!(
+            "# Study \"{}\" as resolved by ballast {} (model {}).\n\
+             # Source: {}, sha256 {} (body sha256 {}).\n\
+             # Every parameter is spelled out and every range expanded; this file is itself a\n\
+             # manifest, and gives the same cases with the same ids.\n\n{out}",
+            p.name,
+            env!("CARGO_PKG_VERSION"),
+            MODEL_VERSION,
+            self.source
+                .as_ref()
+                .map_or_else(|| self.path.display().to_string(), |(p, _)| p.clone()),
+            self.manifest_hash(),
+            sha256_hex(out.as_bytes())
+        )
     }
 }
 
 /// The source path and hash named by the header of a resolved manifest (its second line,
-/// `# Source: <path>, sha256 <hex>.`), if `text` starts like one.
+/// `# Source: <path>, sha256 <hex> (body sha256 <hex>).`), if `text` starts like one and
+/// its body (after the header's blank line) still has the hash the header gives it.
 fn resolved_source(text: &str) -> Option<(String, String)> {
     let mut lines = text.lines();
     if !lines.next()?.starts_with("# Study ") {
@@ -650,9 +652,11 @@ fn resolved_source(text: &str) -> Option<(String, String)> {
     let rest = lines
         .next()?
         .strip_prefix("# Source: ")?
-        .strip_suffix('.')?;
+        .strip_suffix(").")?;
+    let (rest, body_hash) = rest.rsplit_once(" (body sha256 ")?;
     let (path, hash) = rest.rsplit_once(", sha256 ")?;
-    (hash.len() == 64 && hash.bytes().all(|b| b.is_ascii_hexdigit()))
+    let (_, body) = text.split_once("\n\n")?;
+    (hash.len() == 64 && sha256_hex(body.as_bytes()) == body_hash)
         .then(|| (path.to_owned(), hash.to_owned()))
 }
 
