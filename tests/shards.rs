@@ -524,6 +524,24 @@ fn submit_dry_run_writes_array_scripts_within_the_size_limit_and_only_for_missin
     let (o, script) = dry_run(&m, &out, &[]);
     assert_code(&o, 0);
     assert_eq!(array_line(&script), "#SBATCH --array=0");
+    // A submission still waiting in the queue has written no shard file yet, only
+    // slurm/submission.json: a resubmission keeps its split all the same.
+    let queued = dir.path().join("queued");
+    std::fs::create_dir_all(queued.join("slurm")).unwrap();
+    std::fs::write(queued.join("slurm/submission.json"), r#"{"shards": 5}"#).unwrap();
+    let (o, script) = dry_run(&m, &queued, &[]);
+    assert_code(&o, 0);
+    assert!(
+        script.contains("--shard \"${SLURM_ARRAY_TASK_ID}/5\""),
+        "{script}"
+    );
+    let (o, _) = dry_run(&m, &queued, &["--tasks", "2"]);
+    assert_code(&o, 2);
+    assert!(
+        stderr(&o).contains("was split into 5 shards"),
+        "{}",
+        stderr(&o)
+    );
     // A run with another shard count into the same directory is refused.
     let o = run(&m, &out, &["--shard", "0/2"], &[]);
     assert_code(&o, 2);

@@ -304,7 +304,9 @@ fn shard_complete(study: &Study, out: &Path, s: Shard, resolved: &str) -> bool {
 
 /// The shard count of this submission: the count of an earlier split of `out` when there
 /// is one (resubmissions fill the same shards), else from --tasks / --cases-per-task, capped
-/// by --max-array-size.
+/// by --max-array-size. An earlier split is known from the shard tables on disk and from
+/// `slurm/submission.json`, which exists before any task has written anything (a
+/// resubmission while the first array still waits in the queue).
 fn shard_count(a: &SubmitArgs, n_cases: usize, out: &Path) -> Result<usize, CliError> {
     if a.max_array_size == 0 {
         return Err(CliError::Input(
@@ -323,24 +325,31 @@ fn shard_count(a: &SubmitArgs, n_cases: usize, out: &Path) -> Result<usize, CliE
         (None, None) => n,
     };
     let fresh = wanted.min(a.max_array_size);
-    let earlier = existing_counts(out);
+    let mut earlier = existing_counts(out);
+    let submitted = std::fs::read_to_string(out.join("slurm").join("submission.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .and_then(|v| v["shards"].as_u64());
+    earlier.extend(submitted.map(|n| n as usize));
     let Some(&m) = earlier.iter().next() else {
         return Ok(fresh);
     };
     let shards = out.join("shards");
     if earlier.len() > 1 {
         return Err(CliError::Input(format!(
-            "{} holds the tables of several splits ({:?} shards); remove it and submit again",
-            shards.display(),
-            earlier
+            "{} holds several splits ({:?} shards, in shards/ and slurm/submission.json); \
+             remove {} and slurm/submission.json and submit again",
+            out.display(),
+            earlier,
+            shards.display()
         )));
     }
     let explicit = a.tasks.is_some() || a.cases_per_task.is_some();
     if (explicit && fresh != m) || m > a.max_array_size {
         return Err(CliError::Input(format!(
             "{} was split into {m} shards by an earlier submission; a resubmission fills \
-             those shards (omit --tasks/--cases-per-task{}), or remove {} to split the \
-             study differently",
+             those shards (omit --tasks/--cases-per-task{}), or remove {} and \
+             slurm/submission.json to split the study differently",
             out.display(),
             if m > a.max_array_size {
                 ", raise --max-array-size"
@@ -409,6 +418,21 @@ pub fn run_submit(a: SubmitArgs) -> Result<i32, CliError> {
         })
         .collect();
     let per_task = n_cases.div_ceil(count);
+    // A case with a live marker (or one of another host, which cannot be checked from
+    // here) may still be running in an earlier submission: resubmitting its shard is still
+    // right after a kill on a compute node, but a duplicate while the first job runs.
+    let running = case_states(&study, &out)
+        .iter()
+        .filter(|s| matches!(s, CaseState::Running(_)))
+        .count();
+    if running > 0 && !todo.is_empty() {
+        eprintln!(
+            "warning: {running} cases have running markers (a job of an earlier submission \
+             may still run them, or they were killed on another host); check squeue \
+             before this submission duplicates work (`ballast status {} --list` names them)",
+            out.display()
+        );
+    }
     if todo.is_empty() {
         println!(
             "study {}: all {count} shards of {} are complete; nothing to submit. \
