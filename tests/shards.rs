@@ -580,3 +580,53 @@ fn bad_shard_values_are_refused_with_exit_code_2() {
     assert_code(&o, 2);
     assert!(stderr(&o).contains("pass --slurm"), "{}", stderr(&o));
 }
+
+const TIME_MANIFEST: &str = r#"
+[study]
+name = "shard-time-test"
+description = "three speeds over german-low, rigid sleepers"
+kind = "time"
+
+[base]
+"layout.sleepers" = 106
+"time.run_up" = 0.0
+"sleeper.kind" = "rigid"
+"time.irregularity" = "german-low"
+
+[grid]
+"time.speed" = [160.0, 180.0, 200.0]
+"#;
+
+#[test]
+fn time_study_shards_have_one_schema_and_merge_to_the_unsharded_maxima_and_psd() {
+    let dir = tempfile::tempdir().unwrap();
+    let m = write_manifest(dir.path(), TIME_MANIFEST);
+    let whole = dir.path().join("whole");
+    assert_code(&run(&m, &whole, &[], &[]), 0);
+    let out = dir.path().join("sharded");
+    assert_code(&run(&m, &out, &["--shard", "0/2"], &[]), 0);
+    // Shard 1 holds case 1 only; failed, its maxima and psd tables are empty, and still
+    // have shard 0's schema and units (a glob reads them together).
+    let o = run(&m, &out, &["--shard", "1/2"], &[("BALLAST_FAIL_CASE", "1")]);
+    assert_code(&o, 1);
+    for t in ["maxima", "psd", "cases"] {
+        let part = |i: usize| out.join(format!("shards/{t}/shard-{i}-of-2.parquet"));
+        assert_eq!(frame(&part(0)).schema(), frame(&part(1)).schema(), "{t}");
+        assert_eq!(
+            read_units(&part(0)).unwrap(),
+            read_units(&part(1)).unwrap(),
+            "{t}"
+        );
+    }
+    assert_eq!(
+        frame(&out.join("shards/maxima/shard-1-of-2.parquet")).height(),
+        0
+    );
+    assert_eq!(
+        frame(&out.join("shards/maxima/shard-0-of-2.parquet")).height(),
+        2
+    );
+    assert_code(&run(&m, &out, &["--shard", "1/2"], &[]), 0);
+    assert_code(&ballast(&["merge", out.to_str().unwrap()], &[]), 0);
+    assert_same_tables(&whole, &out, &["maxima", "psd"]);
+}
