@@ -464,6 +464,9 @@ pub struct Study {
     pub kind: StudyKind,
     path: PathBuf,
     manifest_hash: String,
+    /// When the text is an unedited resolved manifest ([`Study::resolved_toml`]): the path
+    /// and hash of the manifest it was resolved from, which identify the study instead.
+    source: Option<(String, String)>,
     plan: Plan,
     cases: Vec<Case>,
 }
@@ -492,15 +495,28 @@ impl Study {
         let raw = raw::parse(text, &map)?;
         let plan = manifest::check(&raw, &map, &manifest_dir(path))?;
         let cases = manifest::expand(&plan)?;
-        Ok(Study {
+        let mut study = Study {
             name: plan.name.clone(),
             description: plan.description.clone(),
             kind: plan.kind,
             path: path.to_owned(),
             manifest_hash: sha256_hex(text.as_bytes()),
+            source: None,
             plan,
             cases,
-        })
+        };
+        // A resolved manifest that resolves to itself again, byte for byte, is an unedited
+        // copy (e.g. the one `ballast submit` freezes for the Slurm tasks): it is the same
+        // study as its source, so it carries the source's hash (in the tables' metadata,
+        // provenance and its own resolved form) and its runs give the same bytes as runs
+        // of the source. An edited copy is a manifest of its own.
+        if let Some(src) = resolved_source(text) {
+            study.source = Some(src);
+            if study.resolved_toml() != text {
+                study.source = None;
+            }
+        }
+        Ok(study)
     }
 
     /// The cases, in expansion order (see the module docs).
@@ -533,9 +549,13 @@ impl Study {
         &self.path
     }
 
-    /// SHA-256 of the manifest file's bytes, 64 hex digits.
+    /// SHA-256 of the manifest file's bytes, 64 hex digits (for an unedited resolved
+    /// manifest, that of the manifest it was resolved from).
     pub fn manifest_hash(&self) -> String {
-        self.manifest_hash.clone()
+        match &self.source {
+            Some((_, hash)) => hash.clone(),
+            None => self.manifest_hash.clone(),
+        }
     }
 
     /// Rows of `receptance.parquet` for the whole study.
@@ -558,18 +578,6 @@ impl Study {
         let p = &self.plan;
         let mut out = String::new();
         let q = |s: &str| toml::Value::String(s.to_owned()).to_string();
-        let _ = writeln!(
-            out,
-            "# Study \"{}\" as resolved by ballast {} (model {}).\n\
-             # Source: {}, sha256 {}.\n\
-             # Every parameter is spelled out and every range expanded; this file is itself a\n\
-             # manifest, and gives the same cases with the same ids.\n",
-            p.name,
-            env!("CARGO_PKG_VERSION"),
-            MODEL_VERSION,
-            self.path.display(),
-            self.manifest_hash
-        );
         let _ = writeln!(out, "[study]\nname = {}", q(&p.name));
         let _ = writeln!(out, "description = {}", q(&p.description));
         let _ = writeln!(out, "kind = {}\n", q(p.kind.name()));
@@ -622,8 +630,42 @@ impl Study {
             }
         }
         let _ = writeln!(out, "\n[repeats]\ncount = {}", p.repeats);
-        out
+        // The body's own hash in the header tells an unedited copy from an edited one
+        // (see `Study::from_str`).
+        format!(
+            "# Study \"{}\" as resolved by ballast {} (model {}).\n\
+             # Source: {}, sha256 {} (body sha256 {}).\n\
+             # Every parameter is spelled out and every range expanded; this file is itself a\n\
+             # manifest, and gives the same cases with the same ids.\n\n{out}",
+            p.name,
+            env!("CARGO_PKG_VERSION"),
+            MODEL_VERSION,
+            self.source
+                .as_ref()
+                .map_or_else(|| self.path.display().to_string(), |(p, _)| p.clone()),
+            self.manifest_hash(),
+            sha256_hex(out.as_bytes())
+        )
     }
+}
+
+/// The source path and hash named by the header of a resolved manifest (its second line,
+/// `# Source: <path>, sha256 <hex> (body sha256 <hex>).`), if `text` starts like one and
+/// its body (after the header's blank line) still has the hash the header gives it.
+fn resolved_source(text: &str) -> Option<(String, String)> {
+    let mut lines = text.lines();
+    if !lines.next()?.starts_with("# Study ") {
+        return None;
+    }
+    let rest = lines
+        .next()?
+        .strip_prefix("# Source: ")?
+        .strip_suffix(").")?;
+    let (rest, body_hash) = rest.rsplit_once(" (body sha256 ")?;
+    let (path, hash) = rest.rsplit_once(", sha256 ")?;
+    let (_, body) = text.split_once("\n\n")?;
+    (hash.len() == 64 && sha256_hex(body.as_bytes()) == body_hash)
+        .then(|| (path.to_owned(), hash.to_owned()))
 }
 
 /// The directory of the manifest at `path`, absolute if the current directory is known.
