@@ -216,19 +216,20 @@ fn shard_tables_read_together_by_a_glob_and_merge_names_failed_and_missing_cases
         ["ok", "failed", "pending", "ok", "failed", "pending"]
     );
 
-    // Python readers with a glob (CI installs pyarrow and duckdb; required there).
+    // Python readers with a glob (CI installs pyarrow, duckdb and polars; required there);
+    // the polars lines are the README's.
     let have = |m: &str| {
         Command::new("python3")
             .args(["-c", &format!("import {m}")])
             .status()
             .is_ok_and(|s| s.success())
     };
-    if !(have("pyarrow") && have("duckdb")) {
+    if !(have("pyarrow") && have("duckdb") && have("polars")) {
         assert!(
             std::env::var_os("CI").is_none(),
-            "CI must have pyarrow and duckdb"
+            "CI must have pyarrow, duckdb and polars"
         );
-        eprintln!("skipped the glob reads: python3 with pyarrow and duckdb not found");
+        eprintln!("skipped the glob reads: python3 with pyarrow, duckdb and polars not found");
         return;
     }
     let script = format!(
@@ -243,6 +244,11 @@ c = duckdb.sql(f"select count(*) from read_parquet('{{d}}/shards/cases/*.parquet
 assert c == 4, c
 t = ds.dataset(d + "/shards/receptance", format="parquet").to_table()
 assert t.num_rows == 24, t.num_rows
+import polars as pl
+r = pl.scan_parquet(d + "/shards/receptance/*.parquet")
+c = pl.scan_parquet(d + "/shards/cases/*.parquet")
+p = r.join(c, on="case_id").filter(pl.col("status") == "ok").collect()
+assert p.height == 24, p.height
 print("ok")
 "#,
         d = out.display()
