@@ -60,21 +60,10 @@ fn main() {
         // The history right-hand side −M a_h − C v_h that every implicit step must form
         // (TrackStepper::prepare: the predictors and one pass over M and C): with the
         // solve, the least a step of this formulation can cost.
-        let sys = &model.matrices;
-        let (cp, ri) = (sys.symbolic.col_ptr(), sys.symbolic.row_idx());
-        let lower_nnz = |v: &[f64]| {
-            (0..sys.n())
-                .map(|j| {
-                    (cp[j]..cp[j + 1])
-                        .filter(|&p| ri[p] >= j && v[p] != 0.0)
-                        .count()
-                })
-                .sum::<usize>()
-        };
-        let mc_nnz = lower_nnz(&sys.m) + lower_nnz(&sys.c);
         let coef = Coefficients::new(Scheme::Houbolt, opts.dt);
         let x0: Vec<f64> = (0..model.ndof()).map(|i| 1e-4 * (i as f64).sin()).collect();
         let mut stepper = TrackStepper::new(&model, factor, coef, &x0);
+        let mc_nnz = stepper.history_nonzeros();
         let rhs = (0..5)
             .map(|_| {
                 let t = Instant::now();

@@ -512,6 +512,12 @@ impl TrackStepper {
         p.eval(&self.v_h)
     }
 
+    /// Stored entries of M and C that [`Self::prepare`] reads each step (their lower
+    /// triangles' nonzeros).
+    pub fn history_nonzeros(&self) -> usize {
+        self.m.val.len() + self.c.val.len()
+    }
+
     /// Accepts the solution in `work` as the new step.
     pub fn accept(&mut self) {
         let TrackStepper {
