@@ -1,9 +1,10 @@
 //! MCAP signal logs: written with `output::mcap_log`, read back with the `mcap` crate and,
 //! when available, with the Python `mcap` package.
 
+#[path = "common/cli.rs"]
+mod cli;
 use std::collections::{BTreeMap, HashMap};
 use std::path::Path;
-use std::process::Command;
 
 use ballast::output::mcap_log::{LogError, LogStats, McapLog, SignalGroup};
 
@@ -362,33 +363,13 @@ print(json.dumps(out))
 fn python_mcap_reads_the_log() {
     // CI installs the `mcap` package (see .ci/run) and sets CI; elsewhere the test is
     // skipped when it is missing.
-    let available = Command::new("python3")
-        .args(["-c", "import mcap"])
-        .output()
-        .is_ok_and(|o| o.status.success());
-    if !available {
-        assert!(
-            std::env::var_os("CI").is_none(),
-            "CI must have the Python mcap package (pip install mcap)"
-        );
-        eprintln!("skipped: python mcap not installed (pip install mcap)");
+    if !cli::python_has(&["mcap"]) {
         return;
     }
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("run.mcap");
     write_log(&path).unwrap();
-    let o = Command::new("python3")
-        .arg("-c")
-        .arg(PY_CHECK)
-        .arg(&path)
-        .output()
-        .unwrap();
-    assert!(
-        o.status.success(),
-        "python failed:\n{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    let out: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let out: serde_json::Value = serde_json::from_slice(&cli::python(PY_CHECK, &[&path])).unwrap();
     assert_eq!(out["compression"], serde_json::json!(["zstd"]));
     let params: BTreeMap<String, String> =
         serde_json::from_value(out["metadata"]["case"].clone()).unwrap();

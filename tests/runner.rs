@@ -313,16 +313,7 @@ fn plan_lists_cases_without_solving() {
 fn tables_read_with_pyarrow_and_duckdb_when_available() {
     // CI installs pyarrow and duckdb (see .ci/run) and sets CI; elsewhere the test is
     // skipped with a message when they are missing.
-    let have = |m: &str| {
-        Command::new("python3")
-            .args(["-c", &format!("import {m}")])
-            .status()
-            .is_ok_and(|s| s.success())
-    };
-    let in_ci = std::env::var_os("CI").is_some();
-    if !(have("pyarrow") && have("duckdb")) {
-        assert!(!in_ci, "CI must have pyarrow and duckdb");
-        eprintln!("skipped: python3 with pyarrow and duckdb not found");
+    if !cli::python_has(&["pyarrow", "duckdb"]) {
         return;
     }
     let dir = tempfile::tempdir().unwrap();
@@ -348,11 +339,7 @@ print("ok")
         d = out.display(),
         rows = CASES * ROWS_PER_CASE
     );
-    let o = Command::new("python3")
-        .args(["-c", &script])
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    cli::python(&script, cli::NO_ARGS);
 }
 
 #[test]

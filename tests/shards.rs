@@ -218,18 +218,7 @@ fn shard_tables_read_together_by_a_glob_and_merge_names_failed_and_missing_cases
 
     // Python readers with a glob (CI installs pyarrow, duckdb and polars; required there);
     // the polars lines are the README's.
-    let have = |m: &str| {
-        Command::new("python3")
-            .args(["-c", &format!("import {m}")])
-            .status()
-            .is_ok_and(|s| s.success())
-    };
-    if !(have("pyarrow") && have("duckdb") && have("polars")) {
-        assert!(
-            std::env::var_os("CI").is_none(),
-            "CI must have pyarrow, duckdb and polars"
-        );
-        eprintln!("skipped the glob reads: python3 with pyarrow, duckdb and polars not found");
+    if !python_has(&["pyarrow", "duckdb", "polars"]) {
         return;
     }
     let script = format!(
@@ -253,11 +242,7 @@ print("ok")
 "#,
         d = out.display()
     );
-    let o = Command::new("python3")
-        .args(["-c", &script])
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", stderr(&o));
+    python(&script, NO_ARGS);
 }
 
 fn status(out: &Path, list: bool) -> String {

@@ -9,6 +9,8 @@
 
 mod common;
 
+#[path = "common/cli.rs"]
+mod cli;
 use ballast::model::params::TrackParams;
 use ballast::model::vehicle::VehicleParams;
 use ballast::output::parquet::{read_parquet, read_units};
@@ -383,13 +385,6 @@ fn file_names(dir: &Path) -> Vec<String> {
         .unwrap_or_default();
     v.sort();
     v
-}
-
-fn python_has(module: &str) -> bool {
-    Command::new("python3")
-        .args(["-c", &format!("import {module}")])
-        .output()
-        .is_ok_and(|o| o.status.success())
 }
 
 // ---------------------------------------------------------------------------------------
@@ -803,12 +798,7 @@ print(json.dumps(out))
 fn python_mcap_reads_the_time_logs_when_available() {
     // CI installs the `mcap` package (see .ci/run) and sets CI; elsewhere the test is
     // skipped when it is missing.
-    if !python_has("mcap") {
-        assert!(
-            std::env::var_os("CI").is_none(),
-            "CI must have the Python mcap package (pip install mcap)"
-        );
-        eprintln!("skipped: python mcap not installed (pip install mcap)");
+    if !cli::python_has(&["mcap"]) {
         return;
     }
     let s = shared();
@@ -817,18 +807,7 @@ fn python_mcap_reads_the_time_logs_when_available() {
         .iter()
         .map(|id| s.out.join("logs").join(format!("{id}.mcap")))
         .collect();
-    let o = Command::new("python3")
-        .arg("-c")
-        .arg(PY_MCAP)
-        .args(&paths)
-        .output()
-        .unwrap();
-    assert!(
-        o.status.success(),
-        "python failed:\n{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    let out: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let out: serde_json::Value = serde_json::from_slice(&cli::python(PY_MCAP, &paths)).unwrap();
     for (k, path) in paths.iter().enumerate() {
         let r = &out[path.to_str().unwrap()];
         assert_eq!(r["metadata"]["case"]["case_id"], s.ids[k].as_str());
@@ -1077,12 +1056,7 @@ fn a_non_finite_or_panicking_time_case_fails_without_results_or_log() {
 fn time_tables_read_with_pyarrow_and_duckdb_when_available() {
     // CI installs pyarrow and duckdb (see .ci/run) and sets CI; elsewhere the test is
     // skipped with a message when they are missing.
-    if !(python_has("pyarrow") && python_has("duckdb")) {
-        assert!(
-            std::env::var_os("CI").is_none(),
-            "CI must have pyarrow and duckdb"
-        );
-        eprintln!("skipped: python3 with pyarrow and duckdb not found");
+    if !cli::python_has(&["pyarrow", "duckdb"]) {
         return;
     }
     let s = shared();
@@ -1113,12 +1087,8 @@ print(json.dumps({{"speeds": speeds, "psd": per_case}}))
 "#,
         d = s.out.display()
     );
-    let o = Command::new("python3")
-        .args(["-c", &script])
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let got: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let got: serde_json::Value =
+        serde_json::from_slice(&cli::python(&script, cli::NO_ARGS)).unwrap();
     let maxima = table(&s.out, "maxima");
     let speeds = got["speeds"].as_array().unwrap();
     assert_eq!(speeds.len(), 2);

@@ -122,3 +122,45 @@ pub fn files_under(dir: &Path) -> Vec<String> {
     v.sort();
     v
 }
+
+/// Whether `python3` imports every one of `modules`. Where one is missing the caller skips
+/// its Python checks (this prints why); in CI (`CI` set) that is a failure instead, since
+/// `.ci/run` installs them.
+pub fn python_has(modules: &[&str]) -> bool {
+    let ok = modules.iter().all(|m| {
+        Command::new("python3")
+            .args(["-c", &format!("import {m}")])
+            .output()
+            .is_ok_and(|o| o.status.success())
+    });
+    if !ok {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "CI must have the Python modules {modules:?} (.ci/run installs them)"
+        );
+        eprintln!(
+            "skipped the Python checks: python3 without {}",
+            modules.join(", ")
+        );
+    }
+    ok
+}
+
+/// Runs `python3 -c script args…`, asserting that it succeeds; returns its stdout.
+pub fn python<A: AsRef<std::ffi::OsStr>>(script: &str, args: &[A]) -> Vec<u8> {
+    let o = Command::new("python3")
+        .arg("-c")
+        .arg(script)
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "python failed:\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    o.stdout
+}
+
+/// No arguments for [`python`].
+pub const NO_ARGS: &[&str] = &[];
