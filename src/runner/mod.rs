@@ -148,10 +148,21 @@ fn status_path(out: &Path, id: &str) -> PathBuf {
     parts_dir(out, "status").join(format!("{id}.json"))
 }
 
+/// The JSON file at `path` (a record or a marker), if it is there and reads as a `T`.
+fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Option<T> {
+    let text = std::fs::read_to_string(path).ok()?;
+    serde_json::from_str(&text).ok()
+}
+
+/// Writes `value` as pretty JSON to `path`, atomically; `what` names it in the error.
+fn write_json<T: Serialize>(path: &Path, value: &T, what: &str) -> Result<(), RunError> {
+    let bytes = serde_json::to_vec_pretty(value).expect("record and marker serialize");
+    write_bytes_atomic(path, &bytes).map_err(|e| RunError(format!("writing {what}: {e}")))
+}
+
 /// The record of a case, whatever its status, if a readable one is on disk.
 pub fn read_record(out: &Path, id: &str) -> Option<CaseRecord> {
-    let text = std::fs::read_to_string(status_path(out, id)).ok()?;
-    serde_json::from_str(&text).ok()
+    read_json(&status_path(out, id))
 }
 
 /// The record of a case whose results are complete on disk, if any.
@@ -175,9 +186,8 @@ fn write_case_output(out: &Path, case: &Case, output: CaseOutput) -> Result<Vec<
 }
 
 fn write_record(out: &Path, rec: &CaseRecord) -> Result<(), RunError> {
-    let bytes = serde_json::to_vec_pretty(rec).expect("record serializes");
-    write_bytes_atomic(&status_path(out, &rec.id), &bytes)
-        .map_err(|e| RunError(format!("writing the record of case {}: {e}", rec.id)))
+    let what = format!("the record of case {}", rec.id);
+    write_json(&status_path(out, &rec.id), rec, &what)
 }
 
 fn panic_message(p: &(dyn std::any::Any + Send)) -> String {
@@ -230,8 +240,7 @@ fn running_path(out: &Path, id: &str) -> PathBuf {
 
 /// The running marker of a case, if any.
 pub fn read_running(out: &Path, id: &str) -> Option<RunningMarker> {
-    let text = std::fs::read_to_string(running_path(out, id)).ok()?;
-    serde_json::from_str(&text).ok()
+    read_json(&running_path(out, id))
 }
 
 fn write_running(out: &Path, case: &Case, shard: Option<Shard>) -> Result<(), RunError> {
@@ -246,13 +255,8 @@ fn write_running(out: &Path, case: &Case, shard: Option<Shard>) -> Result<(), Ru
         slurm_array_task_id: env("SLURM_ARRAY_TASK_ID"),
         shard: shard.map(|s| s.to_string()),
     };
-    let bytes = serde_json::to_vec_pretty(&marker).expect("marker serializes");
-    write_bytes_atomic(&running_path(out, &case.id), &bytes).map_err(|e| {
-        RunError(format!(
-            "writing the running marker of case {}: {e}",
-            case.id
-        ))
-    })
+    let what = format!("the running marker of case {}", case.id);
+    write_json(&running_path(out, &case.id), &marker, &what)
 }
 
 /// Runs one case with failure isolation; writes its running marker, its parts, its record,
