@@ -53,6 +53,18 @@ const fn time(name: &'static str, body: &'static str, expect: &'static [&'static
 
 const BAD: &[Bad] = &[
     // ---- TOML and structure -------------------------------------------------------------
+    bad(
+        "duplicate-parameter-path",
+        "[base]\n\"layout.sleepers\" = 10\n\"layout.sleepers\" = 12\n",
+        &["{f}:6:1: TOML syntax error: duplicate key \"layout.sleepers\": a key may appear once"],
+    ),
+    bad(
+        "unknown-receptance-point",
+        "[base]\n\"receptance.points\" = [\"rail\", \"sleeper_top\"]\n",
+        &[
+            "{f}:5:32: [base] \"receptance.points\": unknown value \"sleeper_top\"; expected one of \"rail\", \"sleeper_centroid\", \"sleeper_seat\"",
+        ],
+    ),
     bare(
         "syntax",
         "[study]\nname = \"t\"\nkind = \"receptance\"\n[grid]\n\"sleeper.kind\" = [\"rigid\",\n",
@@ -61,7 +73,7 @@ const BAD: &[Bad] = &[
     bare(
         "duplicate-toml-key",
         "[study]\nname = \"t\"\nname = \"u\"\nkind = \"receptance\"\n",
-        &["{f}:3:1: TOML syntax error: duplicate key"],
+        &["{f}:3:1: TOML syntax error: duplicate key name: a key may appear once in a table"],
     ),
     bare(
         "missing-study",
@@ -673,6 +685,26 @@ fn missing_file_names_the_path() {
         "{msg}"
     );
     assert_eq!(err.location(), None);
+    // And from the command line: exit code 2, the path named, nothing written.
+    let out = dir.path().join("out");
+    let file = path.display().to_string();
+    for args in [
+        vec!["run", file.as_str(), "--out", out.to_str().unwrap()],
+        vec!["plan", file.as_str()],
+    ] {
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_ballast"))
+            .args(&args)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{}: {stderr}", args[0]);
+        assert!(
+            stderr.contains(&format!("{file}: cannot read the study manifest: ")),
+            "{}: {stderr}",
+            args[0]
+        );
+        assert!(!out.exists(), "{} wrote {}", args[0], out.display());
+    }
 }
 
 #[test]

@@ -538,6 +538,64 @@ fn quick_study_runs_and_plots_end_to_end() {
 }
 
 #[test]
+fn shipped_receptance_study_runs_and_plots_end_to_end() {
+    // studies/sleeper-receptance.toml as the README runs it: the small receptance study of
+    // the three sleeper types (about a minute on 2 cores), then its figures.
+    let tmp = common::scratch_dir("plot", "sleeper-receptance");
+    let dir = tmp.join("sleeper-receptance");
+    let manifest = Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/sleeper-receptance.toml");
+    let out = ballast(&[
+        "run",
+        manifest.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(out.status.success(), "ballast run: {}", text(&out.stderr));
+    let cases = ballast::output::parquet::read_parquet(&dir.join("cases.parquet")).unwrap();
+    let status: Vec<String> = cases
+        .column("status")
+        .unwrap()
+        .str()
+        .unwrap()
+        .iter()
+        .map(|v| v.unwrap_or("").to_owned())
+        .collect();
+    assert_eq!(status, ["ok", "ok", "ok"]);
+    let r = ballast::output::parquet::read_parquet(&dir.join("receptance.parquet")).unwrap();
+    // 3 sleeper types × 120 frequencies × 2 directions × 2 positions × 3 points.
+    assert_eq!(r.height(), 3 * 120 * 2 * 2 * 3);
+
+    let (stdout, stderr) = plot(&[dir.to_str().unwrap()]);
+    let plots = dir.join("plots");
+    let mut names = Vec::new();
+    for d in ["vertical", "lateral"] {
+        for p in ["midspan", "sleeper"] {
+            for q in ["rail", "sleeper_centroid", "sleeper_seat"] {
+                names.push(format!("receptance_{d}_{p}_{q}"));
+            }
+        }
+    }
+    assert_eq!(files(&plots), both(&names), "{stderr}");
+    check_report(&stdout, &plots, &names, &["svg", "png"]);
+    for n in &names {
+        let stem = plots.join(n);
+        check_svg(
+            &stem,
+            &[
+                "frequency (Hz)",
+                "receptance magnitude (m/N)",
+                "sleeper.kind=rigid",
+                "sleeper.kind=beam",
+                "sleeper.kind=solid",
+            ],
+            3,
+        );
+        check_png(&stem);
+    }
+}
+
+#[test]
 fn bad_directories_and_tables_exit_2_naming_the_path() {
     let tmp = tempfile::tempdir().unwrap();
     let fails = |dir: &Path, needle: &str| {

@@ -1,5 +1,5 @@
 //! The study runner end to end through the CLI: determinism across thread counts, resume
-//! after SIGKILL and SIGINT, failure isolation, stale results, readable tables.
+//! after SIGKILL, SIGINT and SIGTERM, failure isolation, stale results, readable tables.
 
 #[path = "common/cli.rs"]
 mod cli;
@@ -99,6 +99,40 @@ fn same_numbers_with_one_or_two_threads_and_readable_tables() {
         assert!(prov.get(key).is_some(), "provenance lacks {key}");
     }
     assert_eq!(prov["threads"], 1);
+    // At most --jobs cases in flight: from the start and end times in the case records.
+    assert_eq!(max_cases_at_once(&a), 1, "--jobs 1 ran cases concurrently");
+    assert!(
+        max_cases_at_once(&b) <= 2,
+        "--jobs 2 ran more than 2 cases at once"
+    );
+}
+
+/// The largest number of cases whose [start, end] intervals (from parts/status/*.json)
+/// overlap at one instant.
+fn max_cases_at_once(out: &Path) -> usize {
+    let mut events: Vec<(f64, i32)> = Vec::new();
+    for e in std::fs::read_dir(out.join("parts/status")).unwrap() {
+        let path = e.unwrap().path();
+        if path.extension().is_none_or(|x| x != "json") {
+            continue;
+        }
+        let rec: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+        let (start, end) = (rec["start_unix_s"].as_f64(), rec["end_unix_s"].as_f64());
+        let (start, end) = (start.expect("start time"), end.expect("end time"));
+        assert!(end >= start, "{}", path.display());
+        events.push((start, 1));
+        // An end sorts before a start at the same instant: touching is not overlapping.
+        events.push((end, -1));
+    }
+    assert_eq!(events.len(), 2 * CASES);
+    events.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+    let (mut now, mut max) = (0, 0);
+    for (_, d) in events {
+        now += d;
+        max = max.max(now);
+    }
+    max as usize
 }
 
 #[test]
@@ -112,7 +146,7 @@ fn rerun_skips_complete_cases_and_reruns_changed_ones() {
     // Same manifest: everything is skipped, the table is unchanged.
     let o = run(&m, &out, &[], &[]);
     assert!(
-        stderr(&o).contains("done 0, failed 0, skipped 6"),
+        stderr(&o).contains("done 0, failed 0, reused 6"),
         "{}",
         stderr(&o)
     );
@@ -130,7 +164,7 @@ fn rerun_skips_complete_cases_and_reruns_changed_ones() {
     let m2 = write_manifest(dir.path(), &changed);
     let o = run(&m2, &out, &[], &[]);
     assert!(
-        stderr(&o).contains("done 2, failed 0, skipped 4"),
+        stderr(&o).contains("done 2, failed 0, reused 4"),
         "{}",
         stderr(&o)
     );
@@ -147,7 +181,7 @@ fn rerun_skips_complete_cases_and_reruns_changed_ones() {
     // --force reruns all.
     let o = run(&m2, &out, &["--force"], &[]);
     assert!(
-        stderr(&o).contains("done 6, failed 0, skipped 0"),
+        stderr(&o).contains("done 6, failed 0, reused 0"),
         "{}",
         stderr(&o)
     );
@@ -174,7 +208,7 @@ fn a_failing_case_is_recorded_and_the_others_go_on() {
     let o = run(&m, &out, &[], &[]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     assert!(
-        stderr(&o).contains("done 3, failed 0, skipped 3"),
+        stderr(&o).contains("done 3, failed 0, reused 3"),
         "{}",
         stderr(&o)
     );
@@ -247,7 +281,7 @@ fn resume_after_sigkill_loses_and_duplicates_nothing() {
     }
     let o = run(&m, &out, &[], &[]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    let expect = format!("done {}, failed 0, skipped {finished}", CASES - finished);
+    let expect = format!("done {}, failed 0, reused {finished}", CASES - finished);
     assert!(stderr(&o).contains(&expect), "{}", stderr(&o));
     let r = table(&out, "receptance");
     assert_eq!(r.height(), CASES * ROWS_PER_CASE);
@@ -257,8 +291,7 @@ fn resume_after_sigkill_loses_and_duplicates_nothing() {
     assert!(r.equals(&table(&clean, "receptance")));
 }
 
-#[test]
-fn sigint_stops_new_cases_writes_consistent_tables_and_exits_130() {
+fn signal_stops_new_cases_writes_consistent_tables_and_exits_130(signal: &str) {
     let dir = tempfile::tempdir().unwrap();
     let m = write_manifest(dir.path(), MANIFEST);
     let out = dir.path().join("out");
@@ -267,25 +300,35 @@ fn sigint_stops_new_cases_writes_consistent_tables_and_exits_130() {
     let pid = child.id().to_string();
     assert!(
         Command::new("kill")
-            .args(["-INT", &pid])
+            .args([signal, &pid])
             .status()
             .unwrap()
             .success()
     );
     let o = child.wait_with_output().unwrap();
-    assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
+    assert_eq!(o.status.code(), Some(130), "{signal}: {}", stderr(&o));
     let cases = table(&out, "cases");
     let status = column_str(&cases, "status");
     let ok = status.iter().filter(|s| *s == "ok").count();
     assert!((1..CASES).contains(&ok), "{status:?}");
     assert!(
-        status.iter().all(|s| s == "ok" || s == "pending"),
+        status.iter().all(|s| s == "ok" || s == "skipped"),
         "{status:?}"
     );
     assert_eq!(table(&out, "receptance").height(), ok * ROWS_PER_CASE);
     let o = run(&m, &out, &[], &[]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     assert_eq!(table(&out, "receptance").height(), CASES * ROWS_PER_CASE);
+}
+
+#[test]
+fn sigint_stops_new_cases_writes_consistent_tables_and_exits_130() {
+    signal_stops_new_cases_writes_consistent_tables_and_exits_130("-INT");
+}
+
+#[test]
+fn sigterm_stops_new_cases_writes_consistent_tables_and_exits_130() {
+    signal_stops_new_cases_writes_consistent_tables_and_exits_130("-TERM");
 }
 
 #[test]

@@ -213,7 +213,7 @@ fn shard_tables_read_together_by_a_glob_and_merge_names_failed_and_missing_cases
     assert_eq!(frame(&out.join("receptance.parquet")).height(), 2 * 4 * 3);
     assert_eq!(
         column_str(&frame(&out.join("cases.parquet")), "status"),
-        ["ok", "failed", "pending", "ok", "failed", "pending"]
+        ["ok", "failed", "skipped", "ok", "failed", "skipped"]
     );
 
     // Python readers with a glob (CI installs pyarrow, duckdb and polars; required there);

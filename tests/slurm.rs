@@ -275,7 +275,7 @@ fn tasks_stopped_by_sigterm_or_killed_leave_consistent_outputs_and_a_resubmissio
         "the signals came too late to test anything: {status:?}"
     );
     assert!(
-        status.iter().all(|s| s == "ok" || s == "pending"),
+        status.iter().all(|s| s == "ok" || s == "skipped"),
         "{status:?}"
     );
     // Consistent: the merged table holds exactly the ok cases, every part is whole.

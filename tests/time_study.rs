@@ -427,7 +427,7 @@ fn shared() -> &'static Shared {
 fn two_case_time_study_writes_maxima_psd_and_logs() {
     let s = shared();
     assert!(
-        s.stderr.contains("done 2, failed 0, skipped 0"),
+        s.stderr.contains("done 2, failed 0, reused 0"),
         "{}",
         s.stderr
     );
@@ -942,7 +942,7 @@ fn rerun_skips_finished_time_cases_and_keeps_the_tables() {
     let o = run(&s.manifest, &out, &[]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     assert!(
-        stderr(&o).contains("done 0, failed 0, skipped 2"),
+        stderr(&o).contains("done 0, failed 0, reused 2"),
         "{}",
         stderr(&o)
     );
@@ -968,7 +968,7 @@ fn rerun_skips_finished_time_cases_and_keeps_the_tables() {
     let prov: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("provenance.json")).unwrap())
             .unwrap();
-    assert_eq!(prov["skipped"], 2);
+    assert_eq!(prov["reused"], 2);
     assert_eq!(prov["done"], 0);
 }
 
@@ -981,7 +981,7 @@ fn a_failing_time_case_is_recorded_and_rerun_alone() {
     let o = run(&m, &out, &[("BALLAST_FAIL_CASE", "1")]);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     let err = stderr(&o);
-    assert!(err.contains("done 1, failed 1, skipped 0"), "{err}");
+    assert!(err.contains("done 1, failed 1, reused 0"), "{err}");
     assert!(
         err.contains(&format!(
             "failed: case 1 {}: failure injected by BALLAST_FAIL_CASE",
@@ -1011,7 +1011,7 @@ fn a_failing_time_case_is_recorded_and_rerun_alone() {
     let o = run(&m, &out, &[]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     assert!(
-        stderr(&o).contains("done 1, failed 0, skipped 1"),
+        stderr(&o).contains("done 1, failed 0, reused 1"),
         "{}",
         stderr(&o)
     );

@@ -6,8 +6,9 @@ use crate::study::{Study, StudyKind};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::Ordering;
 
-/// The study `ballast run` and `ballast plan` use when no manifest is given: the three
-/// sleeper types, vertical and lateral receptances on a short track (studies/quick.toml).
+/// The study `ballast run` and `ballast plan` use when no manifest is given: the vehicle at
+/// 200 km/h over an irregular track on the three sleeper types, in the time domain
+/// (studies/quick.toml).
 pub const DEFAULT_STUDY: &str = include_str!("../../studies/quick.toml");
 
 /// Arguments of `ballast plan`.
@@ -183,8 +184,8 @@ pub fn run_run(a: RunArgs) -> Result<i32, CliError> {
         .filter(|r| r.status == Status::Failed)
         .count();
     eprintln!(
-        "done {}, failed {}, skipped {} (already complete), not run {}; wall time {:.1} s",
-        summary.done, failed, summary.skipped, summary.pending, summary.wall_time_s
+        "done {}, failed {}, reused {} (already complete), skipped {} (not run); wall time {:.1} s",
+        summary.done, failed, summary.reused, summary.skipped, summary.wall_time_s
     );
     for (c, r) in study.case_list().iter().zip(&records) {
         if let Some(r) = r.as_ref().filter(|r| r.status == Status::Failed) {

@@ -144,7 +144,8 @@ pub fn execute(case: &Case, out: &Path) -> Result<CaseOutput, CaseError> {
                 rails: opts.rails,
             };
             let mut r = receptance(&model, load, &opts.frequencies)
-                .map_err(|e| CaseError::Solve(e.to_string()))?;
+                .map_err(|e| CaseError::Solve(e.to_string()))?
+                .at_points(&opts.points);
             if fault == Some(Fault::NonFinite) {
                 r.values[0][0].re = f64::NAN;
             }

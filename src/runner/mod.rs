@@ -25,7 +25,8 @@
 //! model version) and reruns the rest; `--force` reruns all.
 //!
 //! `cases.parquet` has one row per case of the manifest: `case_index`, `case_id`,
-//! `status` (`ok`, `failed`, or `pending` when an interrupted run never started it),
+//! `status` (`ok`, `failed`, or `skipped` when no run has computed it yet: an interrupted
+//! run never started it, or it belongs to another shard),
 //! `seed`, `repeat`, one typed column per varied parameter (named by its path),
 //! `reused` (true when the results were complete from an earlier run and skipped this
 //! time), `wall_time_s` (elapsed time of the case; cases share the cores) and `error`.
@@ -47,7 +48,8 @@ use serde::{Deserialize, Serialize};
 pub use shard::Shard;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::{Instant, SystemTime};
 
 /// Set by SIGINT/SIGTERM: no new case starts once it is true.
@@ -76,8 +78,9 @@ pub enum Status {
     Ok,
     /// The case returned an error, panicked or produced non-finite values.
     Failed,
-    /// Not run (the study was interrupted first).
-    Pending,
+    /// Not run, so no results (the study was interrupted before the case started, or
+    /// the case is another shard's).
+    Skipped,
 }
 
 impl Status {
@@ -85,7 +88,7 @@ impl Status {
         match self {
             Status::Ok => "ok",
             Status::Failed => "failed",
-            Status::Pending => "pending",
+            Status::Skipped => "skipped",
         }
     }
 }
@@ -103,6 +106,13 @@ pub struct CaseRecord {
     pub error: Option<String>,
     /// Tables the case wrote parts of.
     pub tables: Vec<String>,
+    /// When the case started and ended, s since the Unix epoch (absent from records written
+    /// before ballast recorded them).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start_unix_s: Option<f64>,
+    /// See `start_unix_s`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub end_unix_s: Option<f64>,
 }
 
 /// Counts at the end of a run.
@@ -112,10 +122,11 @@ pub struct RunSummary {
     pub done: usize,
     /// Cases failed in this run.
     pub failed: usize,
-    /// Cases whose complete results were reused.
-    pub skipped: usize,
+    /// Cases whose complete results from an earlier run were reused (skipped by this run
+    /// because they are done).
+    pub reused: usize,
     /// Cases not run because the study was interrupted.
-    pub pending: usize,
+    pub skipped: usize,
     /// Whether SIGINT/SIGTERM stopped the run.
     pub interrupted: bool,
     /// Wall time, s.
@@ -273,6 +284,12 @@ fn run_case(out: &Path, case: &Case, shard: Option<Shard>) -> Result<CaseRecord,
 /// Computes one case with failure isolation; writes its parts and its record.
 fn compute_case(out: &Path, case: &Case) -> Result<CaseRecord, RunError> {
     let t0 = Instant::now();
+    let unix_s = || {
+        SystemTime::now()
+            .duration_since(SystemTime::UNIX_EPOCH)
+            .map_or(0.0, |d| d.as_secs_f64())
+    };
+    let start_unix_s = Some(unix_s());
     let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| execute(case, out)));
     let (status, error, tables) = match result {
         Ok(Ok(output)) => match write_case_output(out, case, output) {
@@ -296,13 +313,15 @@ fn compute_case(out: &Path, case: &Case) -> Result<CaseRecord, RunError> {
         wall_time_s: t0.elapsed().as_secs_f64(),
         error,
         tables,
+        start_unix_s,
+        end_unix_s: Some(unix_s()),
     };
     write_record(out, &rec)?;
     Ok(rec)
 }
 
 /// Runs `study` with `opts`. Returns the summary and the final record of every case of the
-/// study (None = pending, or not in the run's shard).
+/// study (None = skipped: not run, or not in the run's shard).
 pub fn run_study(
     study: &Study,
     opts: &RunOptions,
@@ -335,42 +354,66 @@ pub fn run_study(
             Some(rec) => {
                 records[k] = Some(rec);
                 reused[k] = true;
-                summary.skipped += 1;
+                summary.reused += 1;
             }
             None => todo.push(k),
         }
     }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(opts.jobs.unwrap_or(0))
-        .build()
+    // At most `threads` cases run at once: each worker thread takes the next case when it
+    // has finished its last. The workers are plain threads, each with a private rayon pool
+    // for the parallelism inside a case (a receptance sweep's frequencies): were the cases
+    // themselves jobs of one rayon pool, a worker waiting inside a case for its
+    // frequencies (or for polars' writer) would steal and start further cases, so that
+    // more than `--jobs` cases were in flight and each case's wall time counted the others.
+    // A case's private pool has `threads` threads, so that the last case of a study (or a
+    // study of fewer cases than cores) still uses every core; while several receptance
+    // cases run, their pools share the cores (more threads than cores, for a while).
+    let threads = match opts.jobs {
+        Some(n) if n > 0 => n,
+        _ => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
+    let workers = threads.min(todo.len()).max(1);
+    let pools = (0..workers)
+        .map(|_| rayon::ThreadPoolBuilder::new().num_threads(threads).build())
+        .collect::<Result<Vec<_>, _>>()
         .map_err(|e| RunError(format!("cannot start worker threads: {e}")))?;
-    let threads = pool.current_num_threads();
-    let reporter = progress::Reporter::new(selected.len(), summary.skipped, opts.quiet);
+    let reporter = progress::Reporter::new(selected.len(), summary.reused, opts.quiet);
     // Quiet panics: a failing case is reported through its record, not a backtrace.
     let hook = std::panic::take_hook();
     std::panic::set_hook(Box::new(|_| {}));
-    let results: Vec<(usize, Option<Result<CaseRecord, RunError>>)> = pool.install(|| {
-        use rayon::prelude::*;
-        todo.par_iter()
-            .map(|&k| {
-                if STOP.load(Ordering::SeqCst) {
-                    return (k, None);
+    type Outcome = (usize, Option<Result<CaseRecord, RunError>>);
+    let next = AtomicUsize::new(0);
+    let results: Mutex<Vec<Outcome>> = Mutex::new(Vec::with_capacity(todo.len()));
+    std::thread::scope(|scope| {
+        for pool in &pools {
+            scope.spawn(|| {
+                while let Some(&k) = todo.get(next.fetch_add(1, Ordering::SeqCst)) {
+                    let outcome = if STOP.load(Ordering::SeqCst) {
+                        None
+                    } else {
+                        let case = &cases[k];
+                        let token = reporter.start(case);
+                        let rec = pool.install(|| run_case(&opts.out, case, opts.shard));
+                        if let Ok(r) = &rec {
+                            reporter.finish(token, case, r);
+                        }
+                        Some(rec)
+                    };
+                    results
+                        .lock()
+                        .unwrap_or_else(|p| p.into_inner())
+                        .push((k, outcome));
                 }
-                let case = &cases[k];
-                let token = reporter.start(case);
-                let rec = run_case(&opts.out, case, opts.shard);
-                if let Ok(r) = &rec {
-                    reporter.finish(token, case, r);
-                }
-                (k, Some(rec))
-            })
-            .collect()
+            });
+        }
     });
+    let mut results = results.into_inner().unwrap_or_else(|p| p.into_inner());
+    results.sort_by_key(|(k, _)| *k);
     std::panic::set_hook(hook);
     reporter.done();
     for (k, r) in results {
         match r {
-            None => summary.pending += 1,
+            None => summary.skipped += 1,
             Some(r) => {
                 let r = r?;
                 match r.status {
@@ -400,8 +443,8 @@ pub fn run_study(
         "cases": selected.len(),
         "done": summary.done,
         "failed": summary.failed,
+        "reused": summary.reused,
         "skipped": summary.skipped,
-        "pending": summary.pending,
         "interrupted": summary.interrupted,
     });
     write_provenance(
@@ -452,7 +495,12 @@ fn write_provenance(
         "ballast_version": env!("CARGO_PKG_VERSION"),
         "model_version": crate::study::MODEL_VERSION,
         "git_commit": env!("BALLAST_GIT_COMMIT"),
-        "git_dirty": env!("BALLAST_GIT_DIRTY") == "true",
+        // true / false, or null when git could not tell (built outside a checkout).
+        "git_dirty": match env!("BALLAST_GIT_DIRTY") {
+            "true" => serde_json::Value::Bool(true),
+            "false" => serde_json::Value::Bool(false),
+            _ => serde_json::Value::Null,
+        },
         "manifest_sha256": study.manifest_hash(),
         "study": study.name,
         "start_time": humantime::format_rfc3339_seconds(started).to_string(),
@@ -641,7 +689,7 @@ fn write_tables(
             "status".into(),
             records
                 .iter()
-                .map(|r| r.as_ref().map_or(Status::Pending, |r| r.status).name())
+                .map(|r| r.as_ref().map_or(Status::Skipped, |r| r.status).name())
                 .collect::<Vec<_>>(),
         ),
         Column::new(

@@ -28,8 +28,8 @@ pub fn describe(case: &Case) -> String {
 }
 
 impl Reporter {
-    /// A reporter for `total` cases of which `skipped` are already complete.
-    pub fn new(total: usize, skipped: usize, quiet: bool) -> Self {
+    /// A reporter for `total` cases of which `reused` are already complete.
+    pub fn new(total: usize, reused: usize, quiet: bool) -> Self {
         let fancy = !quiet && std::io::stderr().is_terminal() && std::env::var_os("CI").is_none();
         let bars = fancy.then(|| {
             let mp = MultiProgress::with_draw_target(ProgressDrawTarget::stderr());
@@ -40,17 +40,17 @@ impl Reporter {
                 )
                 .expect("template"),
             );
-            bar.set_position(skipped as u64);
+            bar.set_position(reused as u64);
             bar.enable_steady_tick(Duration::from_millis(250));
             (mp, bar)
         });
-        if bars.is_none() && skipped > 0 {
-            eprintln!("{skipped} of {total} cases already complete, skipped");
+        if bars.is_none() && reused > 0 {
+            eprintln!("{reused} of {total} cases already complete: their results are reused");
         }
         Self {
             bars,
             total,
-            finished: AtomicUsize::new(skipped),
+            finished: AtomicUsize::new(reused),
         }
     }
 

@@ -93,6 +93,33 @@ impl Rails {
     }
 }
 
+/// A response point of a receptance: the rail at the load (driving point), the loaded
+/// sleeper's centroid, or the top of that sleeper under the loaded rail's seat.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "snake_case")]
+pub enum Point {
+    /// The rail node under the load (driving point).
+    Rail,
+    /// The centroid of the sleeper at or next to the load.
+    SleeperCentroid,
+    /// The top of that sleeper under the (first) loaded rail.
+    SleeperSeat,
+}
+
+impl Point {
+    /// Every point, in the order of [`Receptance::probes`].
+    pub const ALL: [Point; 3] = [Point::Rail, Point::SleeperCentroid, Point::SleeperSeat];
+
+    /// The name in tables and manifests.
+    pub fn name(self) -> &'static str {
+        match self {
+            Point::Rail => "rail",
+            Point::SleeperCentroid => "sleeper_centroid",
+            Point::SleeperSeat => "sleeper_seat",
+        }
+    }
+}
+
 /// One receptance computation: load direction, position and rails.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub struct LoadCase {
@@ -127,6 +154,29 @@ pub struct Receptance {
 }
 
 impl Receptance {
+    /// The same curves at `points` only (the others dropped; the order of `probes` kept).
+    pub fn at_points(mut self, points: &[Point]) -> Self {
+        let keep: Vec<bool> = self
+            .probes
+            .iter()
+            .map(|p| points.iter().any(|q| q.name() == *p))
+            .collect();
+        let pick = |v: Vec<c64>| -> Vec<c64> {
+            v.into_iter()
+                .zip(&keep)
+                .filter_map(|(x, &k)| k.then_some(x))
+                .collect()
+        };
+        self.values = self.values.into_iter().map(pick).collect();
+        self.probes = self
+            .probes
+            .iter()
+            .zip(&keep)
+            .filter_map(|(p, &k)| k.then_some(*p))
+            .collect();
+        self
+    }
+
     /// The curve of probe `name`.
     pub fn curve(&self, name: &str) -> Option<Vec<c64>> {
         let p = self.probes.iter().position(|&n| n == name)?;

@@ -44,13 +44,46 @@ struct IdInput<'a> {
     repeat: u32,
     params: &'a TrackParams,
     #[serde(skip_serializing_if = "Option::is_none")]
-    receptance: Option<&'a ReceptanceOptions>,
+    receptance: Option<IdReceptance<'a>>,
     #[serde(skip_serializing_if = "Option::is_none")]
     vehicle: Option<&'a VehicleParams>,
     #[serde(skip_serializing_if = "Option::is_none")]
     contact: Option<&'a ContactParams>,
     #[serde(skip_serializing_if = "Option::is_none")]
     time: Option<&'a TimeOptions>,
+}
+
+/// [`ReceptanceOptions`] as the id sees them: `points` (added after receptance ids were
+/// first stored) enters only when it is not the default, every point, so that the ids of
+/// cases that do not choose points did not change.
+#[derive(Serialize)]
+struct IdReceptance<'a> {
+    frequencies: &'a [f64],
+    directions: &'a [crate::solve::receptance::Direction],
+    positions: &'a [crate::solve::receptance::Position],
+    rails: crate::solve::receptance::Rails,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    points: Option<&'a [crate::solve::receptance::Point]>,
+}
+
+impl<'a> IdReceptance<'a> {
+    fn of(r: &'a ReceptanceOptions) -> Self {
+        // Destructured so that a new field cannot be forgotten here.
+        let ReceptanceOptions {
+            frequencies,
+            directions,
+            positions,
+            rails,
+            points,
+        } = r;
+        Self {
+            frequencies,
+            directions,
+            positions,
+            rails: *rails,
+            points: (*points != ReceptanceOptions::default().points).then_some(points),
+        }
+    }
 }
 
 /// `time.irregularity` in the form the id uses (see the module docs): canonical, with
@@ -104,7 +137,7 @@ pub fn case_identity(case: &Case) -> (String, u64) {
         time: None,
     };
     match case.kind {
-        StudyKind::Receptance => input.receptance = Some(&case.receptance),
+        StudyKind::Receptance => input.receptance = Some(IdReceptance::of(&case.receptance)),
         StudyKind::Time => {
             time = TimeOptions {
                 irregularity: canonical_irregularity(&case.time, &case.input_files),
@@ -165,6 +198,9 @@ mod tests {
         let mut c3 = c.clone();
         c3.receptance.frequencies[150] *= 1.0 + f64::EPSILON;
         assert_ne!(base, case_identity(&c3).0);
+        let mut c3b = c.clone();
+        c3b.receptance.points.pop();
+        assert_ne!(base, case_identity(&c3b).0);
         // What does not enter.
         let mut c4 = c.clone();
         c4.index = 7;

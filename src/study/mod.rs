@@ -54,8 +54,9 @@
 //!
 //! - `kind = "receptance"`: the receptance solver options `receptance.frequencies` (a list
 //!   of Hz or a range), `receptance.directions` (`vertical`, `lateral`),
-//!   `receptance.positions` (`midspan`, `sleeper`) and `receptance.rails` (`both`, `left`,
-//!   `right`); see [`ReceptanceOptions`].
+//!   `receptance.positions` (`midspan`, `sleeper`), `receptance.rails` (`both`, `left`,
+//!   `right`) and `receptance.points` (`rail`, `sleeper_centroid`, `sleeper_seat`: the
+//!   response points reported); see [`ReceptanceOptions`].
 //! - `kind = "time"` (the vehicle running over the track, integrated in time): every field
 //!   of [`VehicleParams`] (`vehicle.*`) and of [`ContactParams`] (`contact.*`), and the
 //!   time-domain options `time.*` ([`TimeOptions`]: `speed` km/h, `dt` s, `scheme`
@@ -336,7 +337,7 @@ impl Case {
     }
 
     /// Rows this case adds to `receptance.parquet`: frequencies × directions × positions
-    /// × 3 response points (rail, sleeper centroid, sleeper seat). 0 for other kinds.
+    /// × response points (`receptance.points`). 0 for other kinds.
     pub fn estimated_receptance_rows(&self) -> usize {
         if self.kind != StudyKind::Receptance {
             return 0;
@@ -344,7 +345,7 @@ impl Case {
         self.receptance.frequencies.len()
             * self.receptance.directions.len()
             * self.receptance.positions.len()
-            * 3
+            * self.receptance.points.len()
     }
 
     /// The seed of the track irregularity's random phases:

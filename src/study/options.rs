@@ -4,7 +4,7 @@
 use super::grid::{Spacing, spaced};
 use crate::model::irregularity::spec::{ACCEPTED, IrregularitySpec, SpecError};
 use crate::model::params::InvalidParam;
-use crate::solve::receptance::{Direction, LoadCase, Position, Rails};
+use crate::solve::receptance::{Direction, LoadCase, Point, Position, Rails};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -12,8 +12,8 @@ use std::path::{Path, PathBuf};
 pub const MAX_FREQUENCIES: usize = 100_000;
 
 /// What a receptance case computes: one frequency sweep per direction × position, with unit
-/// loads on `rails`. Paths `receptance.frequencies`, `receptance.directions`,
-/// `receptance.positions`, `receptance.rails`.
+/// loads on `rails`, reported at `points`. Paths `receptance.frequencies`,
+/// `receptance.directions`, `receptance.positions`, `receptance.rails`, `receptance.points`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ReceptanceOptions {
@@ -29,6 +29,11 @@ pub struct ReceptanceOptions {
     pub positions: Vec<Position>,
     /// Loaded rails. Default `both` (the paper's case).
     pub rails: Rails,
+    /// Response points reported (the rows of `receptance.parquet`), each once: `rail`
+    /// (driving point), `sleeper_centroid`, `sleeper_seat`. Default all three. Computing
+    /// costs the same whatever is chosen (one solve gives every DOF); fewer points make
+    /// smaller tables. A single string stands for a list of one.
+    pub points: Vec<Point>,
 }
 
 impl Default for ReceptanceOptions {
@@ -38,6 +43,7 @@ impl Default for ReceptanceOptions {
             directions: vec![Direction::Vertical],
             positions: vec![Position::Midspan],
             rails: Rails::Both,
+            points: Point::ALL.to_vec(),
         }
     }
 }
@@ -102,6 +108,10 @@ impl ReceptanceOptions {
             (
                 "receptance.positions",
                 self.positions.iter().map(|p| p.name()).collect(),
+            ),
+            (
+                "receptance.points",
+                self.points.iter().map(|p| p.name()).collect(),
             ),
         ] {
             let shown = format!("{names:?}");
@@ -484,6 +494,7 @@ mod tests {
             directions: vec![Direction::Vertical, Direction::Vertical],
             positions: vec![],
             rails: Rails::Both,
+            points: vec![Point::Rail, Point::Rail],
         };
         let errs = o.validate().unwrap_err();
         let paths: Vec<_> = errs.iter().map(|e| e.path.as_str()).collect();
@@ -492,7 +503,8 @@ mod tests {
             [
                 "receptance.frequencies",
                 "receptance.directions",
-                "receptance.positions"
+                "receptance.positions",
+                "receptance.points"
             ]
         );
     }

@@ -704,7 +704,7 @@ mod tests {
             }
         }
         let count = |t: toml::Table| t.len();
-        let extra = 4
+        let extra = count(toml::Table::try_from(ReceptanceOptions::default()).unwrap())
             + count(toml::Table::try_from(TimeOptions::default()).unwrap())
             + count(toml::Table::try_from(VehicleParams::default()).unwrap())
             + count(toml::Table::try_from(ContactParams::default()).unwrap());

@@ -202,9 +202,20 @@ impl<'a> SourceMap<'a> {
 /// Parses `text` into the shadow types. Syntax errors, unknown sections and serde's type
 /// errors come back located, with the key path found from the span.
 pub(crate) fn parse(text: &str, map: &SourceMap<'_>) -> Result<RawManifest, ManifestError> {
-    let doc = DeTable::parse(text).map_err(|e| ManifestError::Syntax {
-        at: map.at(e.span().map_or(0, |s| s.start)),
-        message: e.message().trim_end().to_owned(),
+    let doc = DeTable::parse(text).map_err(|e| {
+        let mut message = e.message().trim_end().to_owned();
+        // toml says only "duplicate key": name it (the span is the repeated key).
+        if message == "duplicate key"
+            && let Some(key) = e.span().and_then(|s| text.get(s)).map(str::trim)
+            && !key.is_empty()
+            && !key.contains('\n')
+        {
+            message = format!("duplicate key {key}: a key may appear once in a table");
+        }
+        ManifestError::Syntax {
+            at: map.at(e.span().map_or(0, |s| s.start)),
+            message,
+        }
     })?;
     check_top_level(doc.get_ref(), map)?;
     check_no_datetimes(doc.get_ref(), map, &mut Vec::new())?;

@@ -223,6 +223,33 @@ fn ranges_expand_in_axes_and_in_base() {
 }
 
 #[test]
+fn receptance_points_select_the_reported_rows() {
+    use crate::solve::receptance::Point;
+    let all = study("[base]\n\"receptance.frequencies\" = [10, 100]\n");
+    let one =
+        study("[base]\n\"receptance.frequencies\" = [10, 100]\n\"receptance.points\" = \"rail\"\n");
+    let two = study(
+        "[base]\n\"receptance.frequencies\" = [10, 100]\n\
+         \"receptance.points\" = [\"rail\", \"sleeper_seat\"]\n",
+    );
+    assert_eq!(all.cases()[0].receptance.points, Point::ALL);
+    assert_eq!(one.cases()[0].receptance.points, [Point::Rail]);
+    assert_eq!(
+        two.cases()[0].receptance.points,
+        [Point::Rail, Point::SleeperSeat]
+    );
+    assert_eq!(all.cases()[0].estimated_receptance_rows(), 2 * 3);
+    assert_eq!(one.cases()[0].estimated_receptance_rows(), 2);
+    // Choosing points changes the id; the default (every point) keeps the old one.
+    assert_ne!(all.cases()[0].id, one.cases()[0].id);
+    let explicit = study(
+        "[base]\n\"receptance.frequencies\" = [10, 100]\n\
+         \"receptance.points\" = [\"rail\", \"sleeper_centroid\", \"sleeper_seat\"]\n",
+    );
+    assert_eq!(all.cases()[0].id, explicit.cases()[0].id);
+}
+
+#[test]
 fn receptance_options_from_base_and_as_an_axis() {
     let s = study(
         "[base]\n\"receptance.frequencies\" = [10, 100.5]\n\
@@ -422,13 +449,14 @@ fn the_example_manifest_expands_to_the_three_sleeper_types() {
     assert_eq!(kinds, SleeperKind::ALL);
     for c in &cases {
         let r = &c.receptance;
-        assert_eq!(r.frequencies.len(), 200);
-        assert_eq!((r.frequencies[0], r.frequencies[199]), (1.0, 3000.0));
+        assert_eq!(r.frequencies.len(), 120);
+        assert_eq!((r.frequencies[0], r.frequencies[119]), (1.0, 3000.0));
         assert_eq!(r.directions, [Direction::Vertical, Direction::Lateral]);
         assert_eq!(r.positions, [Position::Midspan, Position::Sleeper]);
         let mut default = TrackParams::default();
         default.sleeper.kind = c.params.sleeper.kind;
-        assert_eq!(c.params, default, "the default track");
+        default.layout.sleepers = 40;
+        assert_eq!(c.params, default, "the default track, 40 sleepers long");
     }
     assert_eq!(s.varied_paths(), ["sleeper.kind"]);
 }
