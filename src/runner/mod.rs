@@ -359,24 +359,18 @@ pub fn run_study(
             None => todo.push(k),
         }
     }
-    // At most `threads` cases run at once: each worker thread takes the next case when it
-    // has finished its last. The workers are plain threads, each with a private rayon pool
-    // for the parallelism inside a case (a receptance sweep's frequencies): were the cases
-    // themselves jobs of one rayon pool, a worker waiting inside a case for its
-    // frequencies (or for polars' writer) would steal and start further cases, so that
-    // more than `--jobs` cases were in flight and each case's wall time counted the others.
-    // A case's private pool has `threads` threads, so that the last case of a study (or a
-    // study of fewer cases than cores) still uses every core; while several receptance
-    // cases run, their pools share the cores (more threads than cores, for a while).
-    let threads = match opts.jobs {
-        Some(n) if n > 0 => n,
-        _ => std::thread::available_parallelism().map_or(1, |n| n.get()),
-    };
-    let workers = threads.min(todo.len()).max(1);
-    let pools = (0..workers)
-        .map(|_| rayon::ThreadPoolBuilder::new().num_threads(threads).build())
-        .collect::<Result<Vec<_>, _>>()
+    // At most `threads` cases run at once: every thread of the pool runs one loop that
+    // takes the next case when it has finished its last (`broadcast`), so cases are never
+    // rayon jobs. Were they (a `par_iter` over the cases), a thread waiting inside a case
+    // for its frequencies, or for polars' writer pool, would steal and start further
+    // cases: more than `--jobs` cases in flight, and each case's wall time counting the
+    // cases nested in it. The only jobs in the pool are the frequencies of the running
+    // receptance cases, which idle threads (once the cases are all taken) help with.
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(opts.jobs.unwrap_or(0))
+        .build()
         .map_err(|e| RunError(format!("cannot start worker threads: {e}")))?;
+    let threads = pool.current_num_threads();
     let reporter = progress::Reporter::new(selected.len(), summary.reused, opts.quiet);
     // Quiet panics: a failing case is reported through its record, not a backtrace.
     let hook = std::panic::take_hook();
@@ -384,27 +378,23 @@ pub fn run_study(
     type Outcome = (usize, Option<Result<CaseRecord, RunError>>);
     let next = AtomicUsize::new(0);
     let results: Mutex<Vec<Outcome>> = Mutex::new(Vec::with_capacity(todo.len()));
-    std::thread::scope(|scope| {
-        for pool in &pools {
-            scope.spawn(|| {
-                while let Some(&k) = todo.get(next.fetch_add(1, Ordering::SeqCst)) {
-                    let outcome = if STOP.load(Ordering::SeqCst) {
-                        None
-                    } else {
-                        let case = &cases[k];
-                        let token = reporter.start(case);
-                        let rec = pool.install(|| run_case(&opts.out, case, opts.shard));
-                        if let Ok(r) = &rec {
-                            reporter.finish(token, case, r);
-                        }
-                        Some(rec)
-                    };
-                    results
-                        .lock()
-                        .unwrap_or_else(|p| p.into_inner())
-                        .push((k, outcome));
+    pool.broadcast(|_| {
+        while let Some(&k) = todo.get(next.fetch_add(1, Ordering::SeqCst)) {
+            let outcome = if STOP.load(Ordering::SeqCst) {
+                None
+            } else {
+                let case = &cases[k];
+                let token = reporter.start(case);
+                let rec = run_case(&opts.out, case, opts.shard);
+                if let Ok(r) = &rec {
+                    reporter.finish(token, case, r);
                 }
-            });
+                Some(rec)
+            };
+            results
+                .lock()
+                .unwrap_or_else(|p| p.into_inner())
+                .push((k, outcome));
         }
     });
     let mut results = results.into_inner().unwrap_or_else(|p| p.into_inner());
