@@ -279,8 +279,23 @@ fn resume_after_sigkill_loses_and_duplicates_nothing() {
             assert_eq!(read_parquet(&p).unwrap().height(), ROWS_PER_CASE, "{p:?}");
         }
     }
+    // A temporary file a kill can leave mid-write (its name as output::atomic makes it),
+    // for a case that did not finish: the resumed run deletes it.
+    let plan = ballast(&["plan", m.to_str().unwrap()], &[]);
+    let plan = String::from_utf8_lossy(&plan.stdout).into_owned();
+    let unfinished = plan
+        .lines()
+        .filter_map(|l| l.split('\t').nth(1))
+        .find(|id| id.len() == 16 && !out.join("parts/status").join(format!("{id}.json")).exists())
+        .expect("an unfinished case in the plan")
+        .to_owned();
+    let stale = out
+        .join("parts/receptance")
+        .join(format!(".{unfinished}.parquet.Ab12Cd.tmp"));
+    std::fs::write(&stale, b"torn").unwrap();
     let o = run(&m, &out, &[], &[]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(!stale.exists(), "the stale temporary file is left");
     let expect = format!("done {}, failed 0, reused {finished}", CASES - finished);
     assert!(stderr(&o).contains(&expect), "{}", stderr(&o));
     let r = table(&out, "receptance");

@@ -155,6 +155,38 @@ fn parts_dir(out: &Path, table: &str) -> PathBuf {
     out.join("parts").join(table)
 }
 
+/// Deletes the hidden temporary files (`.<id>.<ext>.XXXXXX.tmp`, see
+/// [`crate::output::atomic`]) that a killed process left for the cases `ids`, which this
+/// run is about to compute, in `parts/*/` and `logs/`. Such a file is never read (a case
+/// is complete only by its renamed files), but it wastes space. Files of other cases are
+/// left alone: another shard may be writing them right now.
+fn remove_stale_temporaries<'a>(out: &Path, ids: impl Iterator<Item = &'a str>) {
+    let ids: std::collections::HashSet<&str> = ids.collect();
+    if ids.is_empty() {
+        return;
+    }
+    let mut dirs = vec![out.join("logs")];
+    if let Ok(entries) = std::fs::read_dir(out.join("parts")) {
+        dirs.extend(entries.flatten().map(|e| e.path()));
+    }
+    for dir in dirs {
+        let Ok(entries) = std::fs::read_dir(&dir) else {
+            continue;
+        };
+        for e in entries.flatten() {
+            let name = e.file_name();
+            let Some(name) = name.to_str() else { continue };
+            let id = name
+                .strip_prefix('.')
+                .filter(|_| name.ends_with(".tmp"))
+                .and_then(|rest| rest.split('.').next());
+            if id.is_some_and(|id| ids.contains(id)) {
+                let _ = std::fs::remove_file(e.path());
+            }
+        }
+    }
+}
+
 fn status_path(out: &Path, id: &str) -> PathBuf {
     parts_dir(out, "status").join(format!("{id}.json"))
 }
@@ -371,6 +403,7 @@ pub fn run_study(
         .build()
         .map_err(|e| RunError(format!("cannot start worker threads: {e}")))?;
     let threads = pool.current_num_threads();
+    remove_stale_temporaries(&opts.out, todo.iter().map(|&k| cases[k].id.as_str()));
     let reporter = progress::Reporter::new(selected.len(), summary.reused, opts.quiet);
     // Quiet panics: a failing case is reported through its record, not a backtrace.
     let hook = std::panic::take_hook();
