@@ -234,9 +234,57 @@ fn pinned_pinned_frequency_matches_timoshenko_and_converges() {
         "finest mesh {:.1} Hz vs {f_ss:.1} Hz",
         peaks[2]
     );
-    // Lateral: the same with I_z (PHYSICS.md §3: 551 Hz).
-    let f_lat = timoshenko_ss_frequency(&base, base.layout.spacing, base.rail.i_lateral);
-    assert!((f_lat - 551.0).abs() < 2.0, "analytic lateral {f_lat}");
+}
+
+#[test]
+fn lateral_pinned_pinned_frequency_matches_timoshenko_and_converges() {
+    faer::set_global_parallelism(faer::Par::Seq);
+    let base = params_with(30);
+    // The same Timoshenko simply supported span with I_z (PHYSICS.md §3: 551 Hz; an Euler
+    // beam would give 588 Hz).
+    let f_ss = timoshenko_ss_frequency(&base, base.layout.spacing, base.rail.i_lateral);
+    assert!((f_ss - 551.0).abs() < 2.0, "analytic lateral {f_ss}");
+    let freqs = frequency_range(450.0, 700.0, 251, false);
+    let load = LoadCase {
+        direction: Direction::Lateral,
+        position: Position::Midspan,
+        rails: Rails::Both,
+    };
+    let mut peaks = Vec::new();
+    for ne in [2, 4, 8, 16] {
+        let mut p = base.clone();
+        p.layout.rail_elements_per_bay = ne;
+        p.sleeper.kind = SleeperKind::Rigid;
+        let model = TrackModel::build(&p).unwrap();
+        let mag = magnitudes(&model, load, &freqs, "rail");
+        let f = peak_frequency(&freqs, &mag);
+        eprintln!("lateral pinned-pinned, {ne} elements/bay: {f:.1} Hz (analytic {f_ss:.1} Hz)");
+        peaks.push(f);
+    }
+    // Convergence of the FE peak itself: each halving of the element length shrinks the
+    // change at least twofold (measured 6.6, 1.4, 0.35 Hz: ratio ≈ 4, the O(h²) of the
+    // consistent mass). The FE peak passes the analytic value between 4 and 8 elements
+    // and settles 0.5 % below it, so |FE − analytic| is not monotonic and is not tested so.
+    let d: Vec<f64> = peaks.windows(2).map(|w| (w[1] - w[0]).abs()).collect();
+    assert!(
+        d[1] < 0.5 * d[0] && d[2] < 0.5 * d[1],
+        "not converging: {peaks:?}"
+    );
+    // Richardson limit for O(h²): f∞ ≈ f₁₆ + (f₁₆ − f₈)/3.
+    let f_inf = peaks[3] + (peaks[3] - peaks[2]) / 3.0;
+    // The limit and every mesh from 4 elements/bay on must be within 2 % of the simply
+    // supported span. The mode has near-nodes at the sleepers, so the pads barely matter
+    // (a point pad instead of the 0.17 m one moves it +0.1 %); what remains is mainly
+    // rail roll coupled to lateral bending through the pads at the foot, 81 mm below the
+    // loaded neutral axis: a 10⁴ times stiffer rail torsion raises the 8-element peak from
+    // 548.8 to 557.6 Hz (+1.6 %, measured). 2 % covers that coupling, not more.
+    for (ne, f) in [4, 8, 16].iter().zip(&peaks[1..]).chain([(&0, &f_inf)]) {
+        let e = (f - f_ss).abs() / f_ss;
+        assert!(
+            e < 0.02,
+            "{ne} elements/bay (0 = limit): {f:.1} Hz vs {f_ss:.1} Hz"
+        );
+    }
 }
 
 /// Receptance of an Euler–Bernoulli beam on a continuous complex foundation K(ω) per
