@@ -605,3 +605,182 @@ fn free_free_sleeper_models_match_beam_theory() {
         assert!(ratio > lo && ratio < hi, "{kind}: {} Hz", f[k]);
     }
 }
+
+#[test]
+fn rayleigh_and_loss_factor_damping_enter_as_their_definitions() {
+    faer::set_global_parallelism(faer::Par::Seq);
+    // Matrix level, exact up to round-off: Rayleigh α on rails and sleepers adds α·M (all
+    // the mass is in rails and sleepers), and Rayleigh β adds β·K_el, the same element
+    // stiffness that the loss factor η puts into K_loss; so β = η gives C − C₀ = K_loss.
+    let base = params_with(6);
+    for kind in SleeperKind::ALL {
+        let m0 = TrackModel::build_with_kind(&base, kind).unwrap().matrices;
+        let (a, b) = (3.0, 2e-5);
+        let mut p = base.clone();
+        p.rail.rayleigh_alpha = a;
+        p.sleeper.rayleigh_alpha = a;
+        let ma = TrackModel::build_with_kind(&p, kind).unwrap().matrices;
+        let mut p = base.clone();
+        p.rail.rayleigh_beta = b;
+        p.sleeper.rayleigh_beta = b;
+        let mb = TrackModel::build_with_kind(&p, kind).unwrap().matrices;
+        let mut p = base.clone();
+        p.rail.loss_factor = b;
+        p.sleeper.loss_factor = b;
+        let me = TrackModel::build_with_kind(&p, kind).unwrap().matrices;
+        for other in [&ma, &mb, &me] {
+            assert_eq!(m0.symbolic.col_ptr(), other.symbolic.col_ptr(), "{kind}");
+            assert_eq!(m0.symbolic.row_idx(), other.symbolic.row_idx(), "{kind}");
+        }
+        let scale = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let (sm, sk) = (scale(&m0.m), scale(&me.k_loss));
+        assert!(sk > 0.0 && m0.k_loss.iter().all(|&v| v == 0.0), "{kind}");
+        for p in 0..m0.c.len() {
+            let da = ma.c[p] - m0.c[p] - a * m0.m[p];
+            let db = mb.c[p] - m0.c[p] - me.k_loss[p];
+            assert!(da.abs() <= 1e-12 * a * sm, "{kind}: α entry {p}: {da:e}");
+            assert!(db.abs() <= 1e-12 * sk, "{kind}: β entry {p}: {db:e}");
+        }
+    }
+    // Receptance level: a hysteretic loss factor η gives the complex stiffness K(1 + iη),
+    // stiffness-proportional Rayleigh damping K + iωβK; they are the same dynamic
+    // stiffness where η = βω₀, and at any other ω the Rayleigh model is the hysteretic one
+    // with η(ω) = βω (an algebraic identity, so 1e-10 is only the LU round-off's room).
+    // Away from ω₀ the two differ by the effect of changing η to η·ω/ω₀: measured 0.35 %
+    // (ω₀/2) and 1.0 % (2ω₀) for the rail, 0.7 % for the sleeper, so > 0.1 % is "clearly"
+    // (a billion times the round-off) without being tuned.
+    let load = vertical(Position::Midspan);
+    let eta = 0.02;
+    // (where the damping goes, the probe, f₀): the rail near its pinned-pinned range,
+    // beam sleepers near their bending resonance under the seat.
+    for (on_sleeper, probe, f0) in [(false, "rail", 1000.0), (true, "sleeper_seat", 600.0)] {
+        let w0 = 2.0 * PI * f0;
+        let freqs = [f0 / 2.0, f0, 2.0 * f0];
+        let run = |loss: f64, beta: f64, f: &[f64]| -> Vec<c64> {
+            let mut p = params_with(30);
+            p.sleeper.kind = SleeperKind::Beam;
+            if on_sleeper {
+                p.sleeper.loss_factor = loss;
+                p.sleeper.rayleigh_beta = beta;
+            } else {
+                p.rail.loss_factor = loss;
+                p.rail.rayleigh_beta = beta;
+            }
+            let model = TrackModel::build(&p).unwrap();
+            receptance(&model, load, f).unwrap().curve(probe).unwrap()
+        };
+        let hyst = run(eta, 0.0, &freqs);
+        let rayl = run(0.0, eta / w0, &freqs);
+        let rel = |a: c64, b: c64| (a - b).norm() / a.norm();
+        assert!(
+            rel(hyst[1], rayl[1]) < 1e-10,
+            "{probe} at f₀ = {f0} Hz: {} vs {}",
+            hyst[1],
+            rayl[1]
+        );
+        for k in [0, 2] {
+            let f = freqs[k];
+            let same = run(eta * f / f0, 0.0, &[f])[0];
+            let (d_same, d_const) = (rel(same, rayl[k]), rel(hyst[k], rayl[k]));
+            eprintln!(
+                "{probe} {f} Hz: Rayleigh β vs η(ω) = βω {d_same:.1e}, vs constant η {d_const:.2e}"
+            );
+            assert!(d_same < 1e-10, "{probe} {f} Hz: β vs η = βω: {d_same:e}");
+            assert!(
+                d_const > 1e-3,
+                "{probe} {f} Hz: β vs constant η: {d_const:e}"
+            );
+        }
+    }
+}
+
+/// The default parameters with every viscous damper (pads, ballast, shear) set to zero.
+fn without_viscous_damping(mut p: TrackParams) -> TrackParams {
+    p.pad.longitudinal_damping = 0.0;
+    p.pad.lateral_damping = 0.0;
+    p.pad.vertical_damping = 0.0;
+    p.ballast.longitudinal_damping = 0.0;
+    p.ballast.lateral_damping = 0.0;
+    p.ballast.vertical_damping = 0.0;
+    p.ballast.shear_damping = 0.0;
+    p
+}
+
+/// Half-power bandwidth (Hz) of the peak at the maximum of `y`: where |y| falls to
+/// max/√2 on either side, linearly interpolated between grid points.
+fn half_power_bandwidth(f: &[f64], y: &[f64]) -> f64 {
+    let i = common::argmax(y);
+    let half = y[i] / 2f64.sqrt();
+    let cross = |a: usize, b: usize| f[a] + (half - y[a]) / (y[b] - y[a]) * (f[b] - f[a]);
+    let lo = (0..i)
+        .rev()
+        .find(|&k| y[k] < half)
+        .expect("lower half-power point");
+    let hi = (i + 1..y.len())
+        .find(|&k| y[k] < half)
+        .expect("upper half-power point");
+    cross(hi - 1, hi) - cross(lo, lo + 1)
+}
+
+#[test]
+fn rail_loss_factor_sets_the_pinned_pinned_bandwidth_and_peak() {
+    faer::set_global_parallelism(faer::Par::Seq);
+    // The rail's loss factor η as the only damping (validation accepts zero viscous
+    // damping). Near the vertical pinned-pinned frequency the sleepers sit near nodes
+    // and the rail carries nearly all the strain energy; a hysteretic mode with a share r
+    // of its strain energy in the rail has the modal loss factor η_m = r·η (modal strain
+    // energy), a half-power bandwidth Δf = η_m·f_n (to O(η²)) and a peak ∝ 1/η_m.
+    // Measured over 950–1250 Hz: one clean peak at 1055 Hz (the next maxima, ~1000 and
+    // ~1167 Hz, are at 1/12 and 1/4 of its level); the lateral band (two peaks of equal
+    // height at 461 and 524 Hz) is not clean and is not used.
+    let base = without_viscous_damping({
+        let mut p = params_with(30);
+        p.sleeper.kind = SleeperKind::Rigid;
+        p
+    });
+    let freqs = frequency_range(1025.0, 1085.0, 241, false);
+    let load = vertical(Position::Midspan);
+    let sweep = |eta: f64, stiffness_scale: f64| -> Vec<f64> {
+        let mut p = base.clone();
+        p.rail.loss_factor = eta;
+        p.rail.young_modulus *= stiffness_scale; // scales G = E/2(1+ν) with it
+        p.rail.torsional_stiffness *= stiffness_scale;
+        let model = TrackModel::build(&p).unwrap();
+        magnitudes(&model, load, &freqs, "rail")
+    };
+    // r independently, by Rayleigh's quotient: ω² = (U_rail + U_rest)/T, so scaling the
+    // whole rail stiffness by s moves the mode by d ln f / d ln s = r/2 (central
+    // difference, s = 1 ± 2 %).
+    let (up, down) = (sweep(0.01, 1.02), sweep(0.01, 0.98));
+    let (f_up, f_down) = (peak_frequency(&freqs, &up), peak_frequency(&freqs, &down));
+    let r = 2.0 * (f_up / f_down).ln() / (1.02f64 / 0.98).ln();
+    eprintln!("rail strain-energy share r = {r:.4} ({f_down:.2} / {f_up:.2} Hz)");
+    assert!(
+        r > 0.9 && r <= 1.0,
+        "rail should carry nearly all the energy: r = {r}"
+    );
+    let (eta1, eta2) = (0.005, 0.01);
+    let (m1, m2) = (sweep(eta1, 1.0), sweep(eta2, 1.0));
+    for (eta, m) in [(eta1, &m1), (eta2, &m2)] {
+        let f = peak_frequency(&freqs, m);
+        let bw = half_power_bandwidth(&freqs, m);
+        let want = r * eta * f;
+        eprintln!(
+            "η = {eta}: peak {f:.2} Hz, bandwidth {bw:.3} Hz, r·η·f {want:.3} Hz, η·f {:.3} Hz",
+            eta * f
+        );
+        // 3 %: the neighbouring modes of the finite track add to the flanks; measured
+        // +2.2 % (η = 0.005) and +1.1 % (0.01).
+        assert!(
+            (bw - want).abs() / want < 0.03,
+            "η = {eta}: {bw} Hz vs {want} Hz"
+        );
+    }
+    // Peak ratio for η vs 2η: 2 for one hysteretic mode. The rest of the mode family adds
+    // a part that does not scale with 1/η, a few % of the peak (measured ratio 1.967 for
+    // 0.005/0.01, 1.942 for 0.01/0.02): 5 %.
+    let peak = |m: &[f64]| m.iter().cloned().fold(0.0, f64::max);
+    let ratio = peak(&m1) / peak(&m2);
+    eprintln!("peak ratio η = {eta1} / {eta2}: {ratio:.4}");
+    assert!((ratio - 2.0).abs() < 0.1, "peak ratio {ratio}");
+}
