@@ -36,7 +36,8 @@ pub struct TrackParams {
 pub struct Layout {
     /// Number of sleepers (–). Default 60 [assumed]: 35.4 m of track; the receptance
     /// probes sit in the middle, more than 17 m from the free rail ends, where the
-    /// pad and ballast damping has decayed the reflected waves (see README, "boundary").
+    /// pad and ballast damping has decayed the reflected waves (docs/model.md, "Boundary
+    /// treatment").
     pub sleepers: usize,
     /// Sleeper spacing, m. Default 0.6 [corr]: the paper prints both 0.6 and 0.545 m; only
     /// 0.6 m gives its 1080 Hz pinned-pinned frequency (PHYSICS.md §1).
@@ -77,7 +78,10 @@ pub struct Rail {
     pub i_vertical: f64,
     /// Second moment of area about z (lateral bending), m⁴. Default 5.24e-6 [A2].
     pub i_lateral: f64,
-    /// Torsional stiffness G·J, N·m²/rad. Default 1.9587e5 [A2] (K_r).
+    /// Torsional stiffness G·J, N·m²/rad. Default 1.9587e5 [A2, corr unit] (K_r): the
+    /// table prints N·m/rad, the unit of a twisting spring of given length; the beam needs
+    /// the torsional rigidity (moment per twist per unit length, N·m²/rad); read so, the
+    /// value gives J = K_r/G = 2.4e-6 m⁴, a plausible torsion constant of a 60 kg/m rail.
     pub torsional_stiffness: f64,
     /// Polar second moment for the torsional inertia ρ·I₀, m⁴. Default 3.741e-5 [A2]
     /// (= I_y + I_z).
@@ -251,7 +255,7 @@ pub struct Sleeper {
     pub solid_elements_height: usize,
     /// Bricks with Wilson–Taylor incompatible modes (`solid`). Default true [assumed]:
     /// the plain fully integrated trilinear brick locks in bending (6×1×1 bricks put the
-    /// first free–free bending mode near 230 Hz instead of ~124 Hz); engineering codes'
+    /// first free–free bending mode at 202 Hz instead of ~124 Hz); engineering codes'
     /// 8-node solids (e.g. ANSYS SOLID45/185 with extra shapes) use incompatible modes.
     /// `false` gives the plain element.
     pub solid_incompatible_modes: bool,
