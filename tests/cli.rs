@@ -86,6 +86,9 @@ fn receptance_writes_table_and_plots() {
 
 #[test]
 fn matrices_command_writes_matrix_market_and_dof_map() {
+    use ballast::model::params::{SleeperKind, TrackParams};
+    use ballast::model::track::TrackModel;
+    use std::collections::HashMap;
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("m");
     let params = short_track(dir.path());
@@ -99,16 +102,96 @@ fn matrices_command_writes_matrix_market_and_dof_map() {
         out.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let dofs = std::fs::read_to_string(out.join("dofs.csv")).unwrap();
-    let n = dofs.lines().count() - 1;
-    for name in ["K", "M", "C", "K_loss"] {
+    // The library's own assembly of the same parameters is the reference.
+    let p = TrackParams::from_toml_str(&std::fs::read_to_string(&params).unwrap()).unwrap();
+    let model = TrackModel::build_with_kind(&p, SleeperKind::Solid).unwrap();
+    let n = model.ndof();
+    let sys = &model.matrices;
+    let (col_ptr, row_idx) = (sys.symbolic.col_ptr(), sys.symbolic.row_idx());
+    for (name, vals) in [
+        ("K", &sys.k),
+        ("M", &sys.m),
+        ("C", &sys.c),
+        ("K_loss", &sys.k_loss),
+    ] {
         let (rows, cols, entries) =
             ballast::fem::mmio::read_matrix_market(&out.join(format!("{name}.mtx"))).unwrap();
         assert_eq!((rows, cols), (n, n), "{name}");
+        let mut file: HashMap<(usize, usize), f64> = HashMap::new();
+        for (i, j, v) in entries {
+            assert!(file.insert((i, j), v).is_none(), "{name}: ({i}, {j}) twice");
+        }
+        // Every stored entry of the assembled matrix, and nothing else. The file holds
+        // the lower triangle (the reader mirrors it): bitwise equal there (shortest
+        // round-trip printing), and equal to round-off above the diagonal, where the
+        // assembled matrix is symmetric to ~1e-13 (the condensed bricks).
+        assert_eq!(file.len(), vals.len(), "{name}: entry count");
+        let max = vals.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let mut nonzero = 0;
+        for j in 0..n {
+            for q in col_ptr[j]..col_ptr[j + 1] {
+                let (i, v) = (row_idx[q], vals[q]);
+                let got = *file
+                    .get(&(i, j))
+                    .unwrap_or_else(|| panic!("{name}: ({i}, {j}) missing"));
+                if i >= j {
+                    assert_eq!(
+                        got.to_bits(),
+                        v.to_bits(),
+                        "{name} ({i}, {j}): {got} vs {v}"
+                    );
+                } else {
+                    assert!(
+                        (got - v).abs() <= 1e-12 * max,
+                        "{name} ({i}, {j}): {got} vs {v}"
+                    );
+                }
+                nonzero += usize::from(v != 0.0);
+            }
+        }
         if name != "K_loss" {
-            assert!(!entries.is_empty(), "{name} empty");
+            assert!(nonzero > 0, "{name} all zero");
         }
     }
+    // dofs.csv: one row per DOF, in the model's DOF order, 1-based index = matrix row.
+    let dofs = std::fs::read_to_string(out.join("dofs.csv")).unwrap();
+    let mut lines = dofs.lines();
+    assert_eq!(
+        lines.next(),
+        Some("index,body,side_or_sleeper,node,direction,name")
+    );
+    let rows: Vec<&str> = lines.collect();
+    assert_eq!(rows.len(), n);
+    for (i, row) in rows.iter().enumerate() {
+        let f: Vec<&str> = row.split(',').collect();
+        let label = model.dofs.label(i);
+        assert_eq!(f.len(), 6, "{row}");
+        assert_eq!(f[0], (i + 1).to_string(), "{row}");
+        assert_eq!(f[5], label.to_string(), "{row}");
+        // The columns agree with the name: `rail_left/node_3/uz` = rail, left, 3, uz.
+        let (body, which) = f[5].split_once('/').unwrap().0.split_once('_').unwrap();
+        assert_eq!((f[1], f[2]), (body, which), "{row}");
+        assert_eq!(
+            format!("node_{}/{}", f[3], f[4]),
+            f[5].split_once('/').unwrap().1
+        );
+    }
+    // Spot checks of the order against the model's own DOF indices.
+    let mid = model.middle_sleeper();
+    let node = model.rail_node_midspan(mid);
+    let d = model.rail_dof(ballast::fem::dofmap::Side::Right, node, 2);
+    assert_eq!(
+        rows[d],
+        format!("{},rail,right,{node},uz,rail_right/node_{node}/uz", d + 1)
+    );
+    let s = model.sleeper_dof[mid];
+    assert_eq!(
+        rows[s],
+        format!("{},sleeper,{mid},0,ux,sleeper_{mid}/node_0/ux", s + 1)
+    );
+    // The parameters written beside the matrices are those they were built from.
+    let written = std::fs::read_to_string(out.join("parameters.toml")).unwrap();
+    assert_eq!(TrackParams::from_toml_str(&written).unwrap(), model.params);
 }
 
 #[test]
