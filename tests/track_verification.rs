@@ -784,3 +784,180 @@ fn rail_loss_factor_sets_the_pinned_pinned_bandwidth_and_peak() {
     eprintln!("peak ratio η = {eta1} / {eta2}: {ratio:.4}");
     assert!((ratio - 2.0).abs() < 0.1, "peak ratio {ratio}");
 }
+
+/// The 6×6 rigid-body projection RᵀAR of a sleeper matrix `a` (R: the model's rigid
+/// motions, translations x, y, z then rotations about x, y, z through the centroid).
+fn rigid_projection(
+    sm: &ballast::model::track::sleeper::SleeperModel,
+    a: &nalgebra::DMatrix<f64>,
+) -> nalgebra::Matrix6<f64> {
+    let basis: Vec<_> = (0..6)
+        .map(|i| {
+            let (mut t, mut r) = ([0.0; 3], [0.0; 3]);
+            if i < 3 {
+                t[i] = 1.0
+            } else {
+                r[i - 3] = 1.0
+            }
+            nalgebra::DVector::from_vec(sm.rigid_motion(t, r))
+        })
+        .collect();
+    nalgebra::Matrix6::from_fn(|i, j| basis[i].dot(&(a * &basis[j])))
+}
+
+#[test]
+fn rigid_sleeper_ballast_matches_the_face_integrals() {
+    use ballast::model::params::TangentialSupport;
+    use ballast::model::track::sleeper::SleeperModel;
+    // Closed form for a rigid block (centroid origin, z down): a bed modulus k_d acting on
+    // u_d over a face gives K = k_d ∫ N_dᵀN_d dA with u_x = u₀ₓ + θ_y z − θ_z y,
+    // u_y = u₀ᵧ + θ_z x − θ_x z, u_z = u₀₂ + θ_x y − θ_y x.
+    // - vertical, bottom zones (z = h/2, |y| in [a, b], |x| ≤ w/2): k_z·A, roll
+    //   k_z·w·∫y², pitch k_z·(2(b − a))·w³/12, no coupling (symmetric zones);
+    // - `sides`, the mid-plane x = 0, |y| ≤ L/2, |z| ≤ h/2: k_x·hL, k_y·hL, pitch
+    //   k_x·L·h³/12, yaw k_x·h·L³/12, roll k_y·L·h³/12 and no translation–rotation
+    //   coupling (the face is centred at the centroid);
+    // - `bottom`: k_x·A, k_y·A at z = h/2: couplings x–θ_y k_x·A·h/2 and y–θ_x −k_y·A·h/2,
+    //   rotations k_x·A·h²/4 + yaw k_x·w∫y² … (checked here through the couplings only).
+    let mut p = TrackParams::default();
+    p.sleeper.kind = SleeperKind::Rigid;
+    let (s, b) = (&p.sleeper, &p.ballast);
+    let (l, w, h) = (s.length, s.width, s.height);
+    let zl = b.support_length / 2.0;
+    let (ya, yb) = (s.rail_seat_offset - zl / 2.0, s.rail_seat_offset + zl / 2.0);
+    let area = 2.0 * zl * w;
+    let y2 = 2.0 * (yb.powi(3) - ya.powi(3)) / 3.0 * w; // ∫y² dA over both zones
+    let (kx, ky, kz) = (
+        b.longitudinal_stiffness,
+        b.lateral_stiffness,
+        b.vertical_stiffness,
+    );
+    p.ballast.tangential_support = TangentialSupport::Sides;
+    let k = SleeperModel::new(&p).k_ballast;
+    let face = h * l;
+    let mut want = nalgebra::Matrix6::<f64>::zeros();
+    want[(0, 0)] = kx * face;
+    want[(1, 1)] = ky * face;
+    want[(2, 2)] = kz * area;
+    want[(3, 3)] = ky * l * h.powi(3) / 12.0 + kz * y2;
+    want[(4, 4)] = kx * l * h.powi(3) / 12.0 + kz * 2.0 * zl * w.powi(3) / 12.0;
+    want[(5, 5)] = kx * h * l.powi(3) / 12.0;
+    let scale = want.amax();
+    for i in 0..6 {
+        for j in 0..6 {
+            assert!(
+                (k[(i, j)] - want[(i, j)]).abs() <= 1e-12 * scale,
+                "sides ({i},{j}): {} vs {}",
+                k[(i, j)],
+                want[(i, j)]
+            );
+        }
+    }
+    // No lateral–roll coupling about the centroid; with `bottom` there is, −k_y·A·h/2.
+    assert_eq!(k[(1, 3)], 0.0);
+    p.ballast.tangential_support = TangentialSupport::Bottom;
+    let kb = SleeperModel::new(&p).k_ballast;
+    let coupling = -ky * area * h / 2.0;
+    assert!((kb[(1, 3)] - coupling).abs() <= 1e-12 * coupling.abs());
+    assert!((kb[(0, 4)] - kx * area * h / 2.0).abs() <= 1e-12 * kx * area * h);
+    assert!((kb[(1, 1)] - ky * area).abs() <= 1e-12 * ky * area);
+    // The per-sleeper and per-rail-seat bases spread the coefficient over the face it acts
+    // on: the total lateral stiffness is then the coefficient itself (twice for two seats),
+    // whichever face carries it.
+    for (basis, seats) in [
+        (SupportBasis::PerSleeper, 1.0),
+        (SupportBasis::PerRailSeat, 2.0),
+    ] {
+        for t in [TangentialSupport::Bottom, TangentialSupport::Sides] {
+            p.ballast.basis = basis;
+            p.ballast.tangential_support = t;
+            let k = SleeperModel::new(&p).k_ballast;
+            for (d, coef) in [(0, kx), (1, ky), (2, kz)] {
+                let want = seats * coef;
+                assert!(
+                    (k[(d, d)] - want).abs() <= 1e-12 * want,
+                    "{basis:?} {t:?} direction {d}: {} vs {want}",
+                    k[(d, d)]
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn three_sleeper_models_share_the_side_ballast_support() {
+    use ballast::model::params::TangentialSupport;
+    use ballast::model::track::sleeper::SleeperModel;
+    // Every model reaches the ballast through its own shape functions, integrated exactly,
+    // and represents rigid motions exactly: the rigid-body projection of the ballast
+    // stiffness and damping must be the same for all three (1e-10: round-off of sums of
+    // a few hundred terms).
+    let mut p = TrackParams::default();
+    p.ballast.tangential_support = TangentialSupport::Sides;
+    // A longitudinal bed modulus unlike the lateral one, so that the x and y translations
+    // are not a degenerate pair of modes.
+    p.ballast.longitudinal_stiffness = 3e7;
+    // A solid with several layers and columns, so that the splits in z (and x = 0 on an
+    // element boundary) are exercised; and the default one.
+    let mut layered = p.clone();
+    layered.sleeper.solid_elements_height = 3;
+    layered.sleeper.solid_elements_width = 2;
+    let models = [
+        SleeperModel::with_kind(&p, SleeperKind::Rigid),
+        SleeperModel::with_kind(&p, SleeperKind::Beam),
+        SleeperModel::with_kind(&p, SleeperKind::Solid),
+        SleeperModel::with_kind(&layered, SleeperKind::Solid),
+    ];
+    let k0 = rigid_projection(&models[0], &models[0].k_ballast);
+    let c0 = rigid_projection(&models[0], &models[0].c_ballast);
+    for sm in &models[1..] {
+        let (k, c) = (
+            rigid_projection(sm, &sm.k_ballast),
+            rigid_projection(sm, &sm.c_ballast),
+        );
+        assert!(
+            (k - k0).amax() <= 1e-10 * k0.amax(),
+            "{}: K_b {k} vs {k0}",
+            sm.kind
+        );
+        assert!(
+            (c - c0).amax() <= 1e-10 * c0.amax(),
+            "{}: C_b {c} vs {c0}",
+            sm.kind
+        );
+    }
+    // The lateral rigid-body frequency on the ballast: with the bed on the mid-plane the
+    // lateral force is spread along the length and over the height like the mass, so a
+    // uniform lateral translation is an exact mode of every model (no elastic coupling),
+    // at f = √(k_y·h·L / m)/2π, the closed form of the rigid block. (Not for a solid
+    // meshed across its width: the mid-plane load meets only the x = 0 nodes while the
+    // mass is spread over the width, so the block shears slightly; measured −0.005 %.)
+    let s = &p.sleeper;
+    let f_rigid = (p.ballast.lateral_stiffness * s.height * s.length / s.mass).sqrt() / (2.0 * PI);
+    for sm in &models[..3] {
+        let (f, shapes) = common::generalized_modes(&(&sm.k + &sm.k_ballast), &sm.m);
+        let q = nalgebra::DVector::from_vec(sm.rigid_motion([0.0, 1.0, 0.0], [0.0; 3]));
+        // The mode most like the translation (M-weighted cosine).
+        let mq = &sm.m * &q;
+        let cos = |k: usize| {
+            let v = shapes.column(k);
+            v.dot(&mq).abs() / ((v.dot(&(&sm.m * v))).sqrt() * q.dot(&mq).sqrt())
+        };
+        let k = (0..f.len())
+            .max_by(|&a, &b| cos(a).partial_cmp(&cos(b)).unwrap())
+            .unwrap();
+        eprintln!(
+            "{}: lateral mode {:.4} Hz (closed form {f_rigid:.4} Hz), |cos| {:.9}",
+            sm.kind,
+            f[k],
+            cos(k)
+        );
+        assert!(
+            (f[k] - f_rigid).abs() <= 1e-8 * f_rigid,
+            "{}: {}",
+            sm.kind,
+            f[k]
+        );
+        assert!(cos(k) > 1.0 - 1e-9, "{}: not a pure translation", sm.kind);
+    }
+}

@@ -12,7 +12,33 @@
 //! Coordinates: x along the track, y lateral (to the right), z vertical downwards.
 
 use serde::{Deserialize, Serialize};
+use std::cell::Cell;
 use std::fmt;
+
+thread_local! {
+    static FOR_CASE_ID: Cell<bool> = const { Cell::new(false) };
+}
+
+/// Runs `f` (a serialization of the parameters for a case id) with the fields added after
+/// case ids were first stored left out while they hold their default, so that a new
+/// option changes the id of exactly the cases that set it. Everything else (TOML, the
+/// manifests' namespace, `parameters.toml`) always sees every field.
+pub fn serialize_for_case_id<R>(f: impl FnOnce() -> R) -> R {
+    struct Reset(bool);
+    impl Drop for Reset {
+        fn drop(&mut self) {
+            FOR_CASE_ID.with(|c| c.set(self.0));
+        }
+    }
+    let _reset = Reset(FOR_CASE_ID.with(|c| c.replace(true)));
+    f()
+}
+
+/// `skip_serializing_if` of fields added after case ids were first stored (see
+/// [`serialize_for_case_id`]).
+fn omit_default_from_case_id<T: Default + PartialEq>(v: &T) -> bool {
+    FOR_CASE_ID.with(Cell::get) && *v == T::default()
+}
 
 /// Complete parameter set for the track model.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
@@ -324,8 +350,27 @@ impl SupportBasis {
     }
 }
 
+/// Where the ballast's tangential (longitudinal x and lateral y) spring-dashpots act on
+/// the sleeper; the vertical ones are always on the bottom over the support zones.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TangentialSupport {
+    /// On the sleeper bottom, over the same support zones and area as the vertical bed
+    /// modulus (z = height/2). The default: the model's behaviour before the option
+    /// existed, with the paper's ~40 Hz lateral first peak (docs/model.md, "Ballast").
+    #[default]
+    Bottom,
+    /// On the sleeper's vertical mid-plane (x = 0), over the whole length and the whole
+    /// height, as the paper's eq. (4) (N_x, N_y integrated over a y–z face) and eq. (6)
+    /// (k_x·l_H, k_y·l_H along the sleeper axis) do and as PHYSICS.md §2 reads them ("on
+    /// its sides"). Centred at mid-height, so a lateral force on it exerts no roll moment
+    /// about the centroid.
+    Sides,
+}
+
 /// Ballast support: continuous spring-dashpots on the sleeper bottom over the effective
-/// support area, plus shear spring-dashpots between neighbouring sleepers.
+/// support area (the tangential ones optionally on the sleeper's sides), plus shear
+/// spring-dashpots between neighbouring sleepers.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Ballast {
@@ -345,6 +390,16 @@ pub struct Ballast {
     pub longitudinal_stiffness: f64,
     /// Longitudinal support damping; N·s/m³ with `per_area`. Default 2.0e4 [assumed].
     pub longitudinal_damping: f64,
+    /// Where the longitudinal and lateral coefficients above act: `bottom` (over the
+    /// bottom support zones, `support_length` × `sleeper.width`) or `sides` (the vertical
+    /// mid-plane, `sleeper.length` × `sleeper.height`); the `per_sleeper` and
+    /// `per_rail_seat` bases spread a coefficient over the area it acts on. Default
+    /// `bottom` [assumed]: the paper's eq. (4), (6) put these springs on vertical faces
+    /// (`sides`), but `bottom` is the model's original reading, whose lateral first peak
+    /// matches the paper's Fig. 6 (docs/model.md, "Ballast"). Left out of the case id
+    /// while at its default, so that the ids of existing cases did not change.
+    #[serde(skip_serializing_if = "omit_default_from_case_id")]
+    pub tangential_support: TangentialSupport,
     /// Effective support length of a sleeper (both rail seats together), m. The support
     /// acts over two zones of half this length centred under the rail seats, across the
     /// full sleeper width, on the sleeper bottom; the middle of the sleeper is unsupported
@@ -367,6 +422,7 @@ impl Default for Ballast {
             lateral_damping: 2.0e4,
             longitudinal_stiffness: 5.0e7,
             longitudinal_damping: 2.0e4,
+            tangential_support: TangentialSupport::Bottom,
             support_length: 1.90,
             shear_stiffness: 7.84e7,
             shear_damping: 8.0e4,
@@ -635,6 +691,26 @@ mod tests {
         let p = TrackParams::from_toml_str("[ballast]\nvertical_stiffness = 8e7\n").unwrap();
         assert_eq!(p.ballast.vertical_stiffness, 8e7);
         assert_eq!(p.rail, Rail::default());
+    }
+
+    #[test]
+    fn tangential_support_is_read_from_toml() {
+        let p = TrackParams::from_toml_str("[ballast]\ntangential_support = \"sides\"\n").unwrap();
+        assert_eq!(p.ballast.tangential_support, TangentialSupport::Sides);
+        assert_eq!(
+            TrackParams::default().ballast.tangential_support,
+            TangentialSupport::Bottom
+        );
+        let err = TrackParams::from_toml_str("[ballast]\ntangential_support = \"side\"\n")
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("bottom") && err.contains("sides"), "{err}");
+        // `ballast params` prints it (the default is not skipped outside case ids).
+        assert!(
+            TrackParams::default()
+                .to_toml_string()
+                .contains("tangential_support")
+        );
     }
 
     #[test]

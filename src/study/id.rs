@@ -13,6 +13,11 @@
 //!   (`measured:sha256:…`). A changed file therefore changes the id (its cases rerun),
 //!   while moving the study directory, or the file, does not.
 //!
+//! Parameter fields added after ids were first stored (so far `ballast.tangential_support`)
+//! are left out of that JSON while they hold their default
+//! ([`serialize_for_case_id`](crate::model::params::serialize_for_case_id)): a new option
+//! changes the ids of the cases that set it and of no others.
+//!
 //! `seed` = the same first 8 bytes as a big-endian `u64`, so `format!("{seed:016x}") == id`.
 //! Nothing else enters: not the study name, the manifest's formatting or comments, the
 //! order of axes, the case's position in the study, the manifest's directory, the machine
@@ -115,7 +120,9 @@ pub fn case_identity(case: &Case) -> (String, u64) {
             input.time = Some(&time);
         }
     }
-    let json = serde_json::to_vec(&input).expect("parameters serialize to JSON");
+    // Fields added after ids were first stored are left out while at their default.
+    let json = crate::model::params::serialize_for_case_id(|| serde_json::to_vec(&input))
+        .expect("parameters serialize to JSON");
     let digest = Sha256::digest(&json);
     let first: [u8; 8] = digest[..8].try_into().expect("sha256 has 32 bytes");
     (hex(&first), u64::from_be_bytes(first))
@@ -199,6 +206,33 @@ mod tests {
         t3.time.base_dir = Some("/somewhere".into());
         t3.time.irregularity = " german-low ".into();
         assert_eq!(tid, case_identity(&t3).0);
+    }
+
+    #[test]
+    fn an_option_added_later_enters_the_id_only_when_set() {
+        use crate::model::params::TangentialSupport;
+        let c = case(StudyKind::Receptance);
+        let base = case_identity(&c).0;
+        let mut sides = c.clone();
+        sides.params.ballast.tangential_support = TangentialSupport::Sides;
+        assert_ne!(base, case_identity(&sides).0);
+        // Left out of the id only: TOML and JSON elsewhere carry it.
+        assert!(
+            c.params
+                .to_toml_string()
+                .contains("tangential_support = \"bottom\"")
+        );
+        let json = serde_json::to_string(&c.params).unwrap();
+        assert!(json.contains("\"tangential_support\":\"bottom\""), "{json}");
+        let id_json = crate::model::params::serialize_for_case_id(|| {
+            serde_json::to_string(&c.params).unwrap()
+        });
+        assert_eq!(
+            id_json,
+            json.replace(",\"tangential_support\":\"bottom\"", "")
+        );
+        // And the flag is reset afterwards.
+        assert_eq!(serde_json::to_string(&c.params).unwrap(), json);
     }
 
     #[test]

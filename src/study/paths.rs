@@ -732,6 +732,10 @@ mod tests {
             s.leaf("ballast.basis").unwrap().choices,
             ["per_area", "per_sleeper", "per_rail_seat"]
         );
+        assert_eq!(
+            s.leaf("ballast.tangential_support").unwrap().choices,
+            ["bottom", "sides"]
+        );
         assert_eq!(s.leaf("layout.sleepers").unwrap().kind, LeafKind::UInt);
         assert_eq!(s.leaf("rail.density").unwrap().kind, LeafKind::Float);
         let dirs = s.leaf("receptance.directions").unwrap();

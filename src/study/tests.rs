@@ -433,6 +433,33 @@ fn the_example_manifest_expands_to_the_three_sleeper_types() {
     assert_eq!(s.varied_paths(), ["sleeper.kind"]);
 }
 
+#[test]
+fn tangential_support_is_a_manifest_choice_that_keeps_existing_ids() {
+    use crate::model::params::TangentialSupport;
+    // The option came after ids were stored: at its default it must give the pinned ids
+    // (receptance_ids_did_not_change_with_time_studies), set it must give new ones.
+    let bottom = study("[base]\n\"ballast.tangential_support\" = \"bottom\"\n");
+    assert_eq!(ids(&bottom), ["1c26ad2fbad47150"]);
+    let s = study("[grid]\n\"ballast.tangential_support\" = [\"bottom\", \"sides\"]\n");
+    let cases = s.cases();
+    assert_eq!(cases[0].id, "1c26ad2fbad47150");
+    assert_ne!(cases[1].id, cases[0].id);
+    assert_eq!(
+        cases[1].params.ballast.tangential_support,
+        TangentialSupport::Sides
+    );
+    // The resolved manifest spells it out and reproduces both.
+    let again = Study::from_str(&s.resolved_toml(), Path::new("resolved.toml")).unwrap();
+    assert_eq!(ids(&again), ids(&s));
+    let err = Study::from_str(
+        "[base]\n\"ballast.tangential_support\" = \"side\"\n",
+        Path::new("m.toml"),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(err.contains("\"bottom\", \"sides\""), "{err}");
+}
+
 // ---- time studies ------------------------------------------------------------------------
 
 #[test]

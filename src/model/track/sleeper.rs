@@ -14,12 +14,15 @@
 //!
 //! Ballast (paper eq. 4, 6, 8): springs and dashpots in x, y and z distributed over the
 //! bottom face, in two zones of length `support_length / 2` centred under the rail seats,
-//! across the full width. The stiffness matrix is ∫ k · N_dᵀ N_d dA for each direction d,
-//! integrated by Gauss quadrature that is exact for the polynomial shape functions (four
-//! points along y in every element piece, two across x).
+//! across the full width. With `ballast.tangential_support = "sides"` the x and y ones act
+//! instead on the vertical mid-plane x = 0 over the whole length and height (the paper's
+//! eq. 4 and 6 put them on vertical faces). The stiffness matrix is ∫ k · N_dᵀ N_d dA for
+//! each direction d, integrated by Gauss quadrature that is exact for the polynomial shape
+//! functions (four points along y in every element piece; two across x on the bottom,
+//! two along z in every element layer on the mid-plane).
 
 use crate::fem::elements::{eb_beam, hex8};
-use crate::model::params::{SleeperKind, TrackParams};
+use crate::model::params::{SleeperKind, TangentialSupport, TrackParams};
 use nalgebra::DMatrix;
 
 /// Displacement of a material point: for each of u_x, u_y, u_z a list of
@@ -244,52 +247,97 @@ impl SleeperModel {
         vec![(-right.1, -right.0), right]
     }
 
+    /// Gauss points (coordinate, weight) on [a, b] split at the pieces' `breaks`: within
+    /// a piece the shape functions are polynomials, so `n` points per piece integrate
+    /// their products exactly up to degree 2n − 1.
+    fn split_gauss(a: f64, b: f64, breaks: &[f64], n: usize) -> Vec<(f64, f64)> {
+        let mut cuts: Vec<f64> = vec![a, b];
+        cuts.extend(breaks.iter().copied().filter(|&v| v > a && v < b));
+        cuts.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        let mut out = Vec::new();
+        for w in cuts.windows(2) {
+            let (v0, v1) = (w[0], w[1]);
+            let j = (v1 - v0) / 2.0;
+            for &(g, wg) in gauss(n) {
+                out.push(((v0 + v1) / 2.0 + j * g, wg * j));
+            }
+        }
+        out
+    }
+
+    /// Breakpoints along z where the interpolation changes polynomial piece (the solid's
+    /// element layers; rigid and beam sections are linear in z throughout).
+    fn z_breakpoints(&self) -> Vec<f64> {
+        let h = self.block.height;
+        let n = match self.kin {
+            Kinematics::Solid(mesh) => mesh.nh,
+            _ => 1,
+        };
+        (0..=n)
+            .map(|i| -h / 2.0 + h * i as f64 / n as f64)
+            .collect()
+    }
+
     fn build_ballast(&mut self, params: &TrackParams) {
         let bal = &params.ballast;
         self.support_zones = Self::zones(params);
         let zone_len: f64 = self.support_zones.iter().map(|(a, b)| b - a).sum();
-        let area = zone_len * self.block.width;
-        let f = bal.basis.to_per_area(area);
+        let bottom_area = zone_len * self.block.width;
+        let sides = bal.tangential_support == TangentialSupport::Sides;
+        // Each coefficient is spread over the area it acts on: the tangential ones with
+        // `sides` over the vertical mid-plane, length × height.
+        let fv = bal.basis.to_per_area(bottom_area);
+        let ft = if sides {
+            bal.basis.to_per_area(self.block.length * self.block.height)
+        } else {
+            fv
+        };
         let kd = [
-            bal.longitudinal_stiffness * f,
-            bal.lateral_stiffness * f,
-            bal.vertical_stiffness * f,
+            bal.longitudinal_stiffness * ft,
+            bal.lateral_stiffness * ft,
+            bal.vertical_stiffness * fv,
         ];
         let cd = [
-            bal.longitudinal_damping * f,
-            bal.lateral_damping * f,
-            bal.vertical_damping * f,
+            bal.longitudinal_damping * ft,
+            bal.lateral_damping * ft,
+            bal.vertical_damping * fv,
         ];
-        let bps = self.breakpoints();
         let n = self.ndof();
         let mut kb = DMatrix::zeros(n, n);
         let mut cb = DMatrix::zeros(n, n);
+        let mut add = |p: &PointInterp, dirs: &[usize], weight: f64| {
+            for &d in dirs {
+                for &(i, ci) in &p[d] {
+                    for &(j, cj) in &p[d] {
+                        kb[(i, j)] += kd[d] * weight * ci * cj;
+                        cb[(i, j)] += cd[d] * weight * ci * cj;
+                    }
+                }
+            }
+        };
+        // The bottom face over the support zones: four points along y in every element
+        // piece (cubic beam shape functions), two across x.
+        let bps = self.breakpoints();
+        let bottom_dirs: &[usize] = if sides { &[2] } else { &[0, 1, 2] };
         let half_w = self.block.width / 2.0;
         let z = self.block.height / 2.0;
         for &(za, zb) in &self.support_zones {
-            // Split the zone at element boundaries: within a piece the shape functions are
-            // polynomials, so Gauss quadrature is exact.
-            let mut cuts: Vec<f64> = vec![za, zb];
-            cuts.extend(bps.iter().copied().filter(|&y| y > za && y < zb));
-            cuts.sort_by(|a, b| a.partial_cmp(b).unwrap());
-            for w in cuts.windows(2) {
-                let (y0, y1) = (w[0], w[1]);
-                let jy = (y1 - y0) / 2.0;
-                for &(gy, wy) in gauss(4) {
-                    let y = (y0 + y1) / 2.0 + jy * gy;
-                    for &(gx, wx) in gauss(2) {
-                        let x = half_w * gx;
-                        let weight = wy * jy * wx * half_w;
-                        let p = self.interp([x, y, z]);
-                        for d in 0..3 {
-                            for &(i, ci) in &p[d] {
-                                for &(j, cj) in &p[d] {
-                                    kb[(i, j)] += kd[d] * weight * ci * cj;
-                                    cb[(i, j)] += cd[d] * weight * ci * cj;
-                                }
-                            }
-                        }
-                    }
+            for (y, wy) in Self::split_gauss(za, zb, &bps, 4) {
+                for &(gx, wx) in gauss(2) {
+                    let p = self.interp([half_w * gx, y, z]);
+                    add(&p, bottom_dirs, wy * wx * half_w);
+                }
+            }
+        }
+        // The vertical mid-plane x = 0, the whole length × the whole height: four points
+        // along y per element piece, two along z per layer (linear in z within a layer).
+        if sides {
+            let (l, h) = (self.block.length, self.block.height);
+            let zbs = self.z_breakpoints();
+            for (y, wy) in Self::split_gauss(-l / 2.0, l / 2.0, &bps, 4) {
+                for (z, wz) in Self::split_gauss(-h / 2.0, h / 2.0, &zbs, 2) {
+                    let p = self.interp([0.0, y, z]);
+                    add(&p, &[0, 1], wy * wz);
                 }
             }
         }
