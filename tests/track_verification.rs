@@ -234,9 +234,57 @@ fn pinned_pinned_frequency_matches_timoshenko_and_converges() {
         "finest mesh {:.1} Hz vs {f_ss:.1} Hz",
         peaks[2]
     );
-    // Lateral: the same with I_z (PHYSICS.md §3: 551 Hz).
-    let f_lat = timoshenko_ss_frequency(&base, base.layout.spacing, base.rail.i_lateral);
-    assert!((f_lat - 551.0).abs() < 2.0, "analytic lateral {f_lat}");
+}
+
+#[test]
+fn lateral_pinned_pinned_frequency_matches_timoshenko_and_converges() {
+    faer::set_global_parallelism(faer::Par::Seq);
+    let base = params_with(30);
+    // The same Timoshenko simply supported span with I_z (PHYSICS.md §3: 551 Hz; an Euler
+    // beam would give 588 Hz).
+    let f_ss = timoshenko_ss_frequency(&base, base.layout.spacing, base.rail.i_lateral);
+    assert!((f_ss - 551.0).abs() < 2.0, "analytic lateral {f_ss}");
+    let freqs = frequency_range(450.0, 700.0, 251, false);
+    let load = LoadCase {
+        direction: Direction::Lateral,
+        position: Position::Midspan,
+        rails: Rails::Both,
+    };
+    let mut peaks = Vec::new();
+    for ne in [2, 4, 8, 16] {
+        let mut p = base.clone();
+        p.layout.rail_elements_per_bay = ne;
+        p.sleeper.kind = SleeperKind::Rigid;
+        let model = TrackModel::build(&p).unwrap();
+        let mag = magnitudes(&model, load, &freqs, "rail");
+        let f = peak_frequency(&freqs, &mag);
+        eprintln!("lateral pinned-pinned, {ne} elements/bay: {f:.1} Hz (analytic {f_ss:.1} Hz)");
+        peaks.push(f);
+    }
+    // Convergence of the FE peak itself: each halving of the element length shrinks the
+    // change at least twofold (measured 6.6, 1.4, 0.35 Hz: ratio ≈ 4, the O(h²) of the
+    // consistent mass). The FE peak passes the analytic value between 4 and 8 elements
+    // and settles 0.5 % below it, so |FE − analytic| is not monotonic and is not tested so.
+    let d: Vec<f64> = peaks.windows(2).map(|w| (w[1] - w[0]).abs()).collect();
+    assert!(
+        d[1] < 0.5 * d[0] && d[2] < 0.5 * d[1],
+        "not converging: {peaks:?}"
+    );
+    // Richardson limit for O(h²): f∞ ≈ f₁₆ + (f₁₆ − f₈)/3.
+    let f_inf = peaks[3] + (peaks[3] - peaks[2]) / 3.0;
+    // The limit and every mesh from 4 elements/bay on must be within 2 % of the simply
+    // supported span. The mode has near-nodes at the sleepers, so the pads barely matter
+    // (a point pad instead of the 0.17 m one moves it +0.1 %); what remains is mainly
+    // rail roll coupled to lateral bending through the pads at the foot, 81 mm below the
+    // loaded neutral axis: a 10⁴ times stiffer rail torsion raises the 8-element peak from
+    // 548.8 to 557.6 Hz (+1.6 %, measured). 2 % covers that coupling, not more.
+    for (ne, f) in [4, 8, 16].iter().zip(&peaks[1..]).chain([(&0, &f_inf)]) {
+        let e = (f - f_ss).abs() / f_ss;
+        assert!(
+            e < 0.02,
+            "{ne} elements/bay (0 = limit): {f:.1} Hz vs {f_ss:.1} Hz"
+        );
+    }
 }
 
 /// Receptance of an Euler–Bernoulli beam on a continuous complex foundation K(ω) per
@@ -555,5 +603,361 @@ fn free_free_sleeper_models_match_beam_theory() {
             f[k]
         );
         assert!(ratio > lo && ratio < hi, "{kind}: {} Hz", f[k]);
+    }
+}
+
+#[test]
+fn rayleigh_and_loss_factor_damping_enter_as_their_definitions() {
+    faer::set_global_parallelism(faer::Par::Seq);
+    // Matrix level, exact up to round-off: Rayleigh α on rails and sleepers adds α·M (all
+    // the mass is in rails and sleepers), and Rayleigh β adds β·K_el, the same element
+    // stiffness that the loss factor η puts into K_loss; so β = η gives C − C₀ = K_loss.
+    let base = params_with(6);
+    for kind in SleeperKind::ALL {
+        let m0 = TrackModel::build_with_kind(&base, kind).unwrap().matrices;
+        let (a, b) = (3.0, 2e-5);
+        let mut p = base.clone();
+        p.rail.rayleigh_alpha = a;
+        p.sleeper.rayleigh_alpha = a;
+        let ma = TrackModel::build_with_kind(&p, kind).unwrap().matrices;
+        let mut p = base.clone();
+        p.rail.rayleigh_beta = b;
+        p.sleeper.rayleigh_beta = b;
+        let mb = TrackModel::build_with_kind(&p, kind).unwrap().matrices;
+        let mut p = base.clone();
+        p.rail.loss_factor = b;
+        p.sleeper.loss_factor = b;
+        let me = TrackModel::build_with_kind(&p, kind).unwrap().matrices;
+        for other in [&ma, &mb, &me] {
+            assert_eq!(m0.symbolic.col_ptr(), other.symbolic.col_ptr(), "{kind}");
+            assert_eq!(m0.symbolic.row_idx(), other.symbolic.row_idx(), "{kind}");
+        }
+        let scale = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let (sm, sk) = (scale(&m0.m), scale(&me.k_loss));
+        assert!(sk > 0.0 && m0.k_loss.iter().all(|&v| v == 0.0), "{kind}");
+        for p in 0..m0.c.len() {
+            let da = ma.c[p] - m0.c[p] - a * m0.m[p];
+            let db = mb.c[p] - m0.c[p] - me.k_loss[p];
+            assert!(da.abs() <= 1e-12 * a * sm, "{kind}: α entry {p}: {da:e}");
+            assert!(db.abs() <= 1e-12 * sk, "{kind}: β entry {p}: {db:e}");
+        }
+    }
+    // Receptance level: a hysteretic loss factor η gives the complex stiffness K(1 + iη),
+    // stiffness-proportional Rayleigh damping K + iωβK; they are the same dynamic
+    // stiffness where η = βω₀, and at any other ω the Rayleigh model is the hysteretic one
+    // with η(ω) = βω (an algebraic identity, so 1e-10 is only the LU round-off's room).
+    // Away from ω₀ the two differ by the effect of changing η to η·ω/ω₀: measured 0.35 %
+    // (ω₀/2) and 1.0 % (2ω₀) for the rail, 0.7 % for the sleeper, so > 0.1 % is "clearly"
+    // (a billion times the round-off) without being tuned.
+    let load = vertical(Position::Midspan);
+    let eta = 0.02;
+    // (where the damping goes, the probe, f₀): the rail near its pinned-pinned range,
+    // beam sleepers near their bending resonance under the seat.
+    for (on_sleeper, probe, f0) in [(false, "rail", 1000.0), (true, "sleeper_seat", 600.0)] {
+        let w0 = 2.0 * PI * f0;
+        let freqs = [f0 / 2.0, f0, 2.0 * f0];
+        let run = |loss: f64, beta: f64, f: &[f64]| -> Vec<c64> {
+            let mut p = params_with(30);
+            p.sleeper.kind = SleeperKind::Beam;
+            if on_sleeper {
+                p.sleeper.loss_factor = loss;
+                p.sleeper.rayleigh_beta = beta;
+            } else {
+                p.rail.loss_factor = loss;
+                p.rail.rayleigh_beta = beta;
+            }
+            let model = TrackModel::build(&p).unwrap();
+            receptance(&model, load, f).unwrap().curve(probe).unwrap()
+        };
+        let hyst = run(eta, 0.0, &freqs);
+        let rayl = run(0.0, eta / w0, &freqs);
+        let rel = |a: c64, b: c64| (a - b).norm() / a.norm();
+        assert!(
+            rel(hyst[1], rayl[1]) < 1e-10,
+            "{probe} at f₀ = {f0} Hz: {} vs {}",
+            hyst[1],
+            rayl[1]
+        );
+        for k in [0, 2] {
+            let f = freqs[k];
+            let same = run(eta * f / f0, 0.0, &[f])[0];
+            let (d_same, d_const) = (rel(same, rayl[k]), rel(hyst[k], rayl[k]));
+            eprintln!(
+                "{probe} {f} Hz: Rayleigh β vs η(ω) = βω {d_same:.1e}, vs constant η {d_const:.2e}"
+            );
+            assert!(d_same < 1e-10, "{probe} {f} Hz: β vs η = βω: {d_same:e}");
+            assert!(
+                d_const > 1e-3,
+                "{probe} {f} Hz: β vs constant η: {d_const:e}"
+            );
+        }
+    }
+}
+
+/// The default parameters with every viscous damper (pads, ballast, shear) set to zero.
+fn without_viscous_damping(mut p: TrackParams) -> TrackParams {
+    p.pad.longitudinal_damping = 0.0;
+    p.pad.lateral_damping = 0.0;
+    p.pad.vertical_damping = 0.0;
+    p.ballast.longitudinal_damping = 0.0;
+    p.ballast.lateral_damping = 0.0;
+    p.ballast.vertical_damping = 0.0;
+    p.ballast.shear_damping = 0.0;
+    p
+}
+
+/// Half-power bandwidth (Hz) of the peak at the maximum of `y`: where |y| falls to
+/// max/√2 on either side, linearly interpolated between grid points.
+fn half_power_bandwidth(f: &[f64], y: &[f64]) -> f64 {
+    let i = common::argmax(y);
+    let half = y[i] / 2f64.sqrt();
+    let cross = |a: usize, b: usize| f[a] + (half - y[a]) / (y[b] - y[a]) * (f[b] - f[a]);
+    let lo = (0..i)
+        .rev()
+        .find(|&k| y[k] < half)
+        .expect("lower half-power point");
+    let hi = (i + 1..y.len())
+        .find(|&k| y[k] < half)
+        .expect("upper half-power point");
+    cross(hi - 1, hi) - cross(lo, lo + 1)
+}
+
+#[test]
+fn rail_loss_factor_sets_the_pinned_pinned_bandwidth_and_peak() {
+    faer::set_global_parallelism(faer::Par::Seq);
+    // The rail's loss factor η as the only damping (validation accepts zero viscous
+    // damping). Near the vertical pinned-pinned frequency the sleepers sit near nodes
+    // and the rail carries nearly all the strain energy; a hysteretic mode with a share r
+    // of its strain energy in the rail has the modal loss factor η_m = r·η (modal strain
+    // energy), a half-power bandwidth Δf = η_m·f_n (to O(η²)) and a peak ∝ 1/η_m.
+    // Measured over 950–1250 Hz: one clean peak at 1055 Hz (the next maxima, ~1000 and
+    // ~1167 Hz, are at 1/12 and 1/4 of its level); the lateral band (two peaks of equal
+    // height at 461 and 524 Hz) is not clean and is not used.
+    let base = without_viscous_damping({
+        let mut p = params_with(30);
+        p.sleeper.kind = SleeperKind::Rigid;
+        p
+    });
+    let freqs = frequency_range(1025.0, 1085.0, 241, false);
+    let load = vertical(Position::Midspan);
+    let sweep = |eta: f64, stiffness_scale: f64| -> Vec<f64> {
+        let mut p = base.clone();
+        p.rail.loss_factor = eta;
+        p.rail.young_modulus *= stiffness_scale; // scales G = E/2(1+ν) with it
+        p.rail.torsional_stiffness *= stiffness_scale;
+        let model = TrackModel::build(&p).unwrap();
+        magnitudes(&model, load, &freqs, "rail")
+    };
+    // r independently, by Rayleigh's quotient: ω² = (U_rail + U_rest)/T, so scaling the
+    // whole rail stiffness by s moves the mode by d ln f / d ln s = r/2 (central
+    // difference, s = 1 ± 2 %).
+    let (up, down) = (sweep(0.01, 1.02), sweep(0.01, 0.98));
+    let (f_up, f_down) = (peak_frequency(&freqs, &up), peak_frequency(&freqs, &down));
+    let r = 2.0 * (f_up / f_down).ln() / (1.02f64 / 0.98).ln();
+    eprintln!("rail strain-energy share r = {r:.4} ({f_down:.2} / {f_up:.2} Hz)");
+    assert!(
+        r > 0.9 && r <= 1.0,
+        "rail should carry nearly all the energy: r = {r}"
+    );
+    let (eta1, eta2) = (0.005, 0.01);
+    let (m1, m2) = (sweep(eta1, 1.0), sweep(eta2, 1.0));
+    for (eta, m) in [(eta1, &m1), (eta2, &m2)] {
+        let f = peak_frequency(&freqs, m);
+        let bw = half_power_bandwidth(&freqs, m);
+        let want = r * eta * f;
+        eprintln!(
+            "η = {eta}: peak {f:.2} Hz, bandwidth {bw:.3} Hz, r·η·f {want:.3} Hz, η·f {:.3} Hz",
+            eta * f
+        );
+        // 3 %: the neighbouring modes of the finite track add to the flanks; measured
+        // +2.2 % (η = 0.005) and +1.1 % (0.01).
+        assert!(
+            (bw - want).abs() / want < 0.03,
+            "η = {eta}: {bw} Hz vs {want} Hz"
+        );
+    }
+    // Peak ratio for η vs 2η: 2 for one hysteretic mode. The rest of the mode family adds
+    // a part that does not scale with 1/η, a few % of the peak (measured ratio 1.967 for
+    // 0.005/0.01, 1.942 for 0.01/0.02): 5 %.
+    let peak = |m: &[f64]| m.iter().cloned().fold(0.0, f64::max);
+    let ratio = peak(&m1) / peak(&m2);
+    eprintln!("peak ratio η = {eta1} / {eta2}: {ratio:.4}");
+    assert!((ratio - 2.0).abs() < 0.1, "peak ratio {ratio}");
+}
+
+/// The 6×6 rigid-body projection RᵀAR of a sleeper matrix `a` (R: the model's rigid
+/// motions, translations x, y, z then rotations about x, y, z through the centroid).
+fn rigid_projection(
+    sm: &ballast::model::track::sleeper::SleeperModel,
+    a: &nalgebra::DMatrix<f64>,
+) -> nalgebra::Matrix6<f64> {
+    let basis: Vec<_> = (0..6)
+        .map(|i| {
+            let (mut t, mut r) = ([0.0; 3], [0.0; 3]);
+            if i < 3 {
+                t[i] = 1.0
+            } else {
+                r[i - 3] = 1.0
+            }
+            nalgebra::DVector::from_vec(sm.rigid_motion(t, r))
+        })
+        .collect();
+    nalgebra::Matrix6::from_fn(|i, j| basis[i].dot(&(a * &basis[j])))
+}
+
+#[test]
+fn rigid_sleeper_ballast_matches_the_face_integrals() {
+    use ballast::model::params::TangentialSupport;
+    use ballast::model::track::sleeper::SleeperModel;
+    // Closed form for a rigid block (centroid origin, z down): a bed modulus k_d acting on
+    // u_d over a face gives K = k_d ∫ N_dᵀN_d dA with u_x = u₀ₓ + θ_y z − θ_z y,
+    // u_y = u₀ᵧ + θ_z x − θ_x z, u_z = u₀₂ + θ_x y − θ_y x.
+    // - vertical, bottom zones (z = h/2, |y| in [a, b], |x| ≤ w/2): k_z·A, roll
+    //   k_z·w·∫y², pitch k_z·(2(b − a))·w³/12, no coupling (symmetric zones);
+    // - `sides`, the mid-plane x = 0, |y| ≤ L/2, |z| ≤ h/2: k_x·hL, k_y·hL, pitch
+    //   k_x·L·h³/12, yaw k_x·h·L³/12, roll k_y·L·h³/12 and no translation–rotation
+    //   coupling (the face is centred at the centroid);
+    // - `bottom`: k_x·A, k_y·A at z = h/2: couplings x–θ_y k_x·A·h/2 and y–θ_x −k_y·A·h/2,
+    //   rotations k_x·A·h²/4 + yaw k_x·w∫y² … (checked here through the couplings only).
+    let mut p = TrackParams::default();
+    p.sleeper.kind = SleeperKind::Rigid;
+    let (s, b) = (&p.sleeper, &p.ballast);
+    let (l, w, h) = (s.length, s.width, s.height);
+    let zl = b.support_length / 2.0;
+    let (ya, yb) = (s.rail_seat_offset - zl / 2.0, s.rail_seat_offset + zl / 2.0);
+    let area = 2.0 * zl * w;
+    let y2 = 2.0 * (yb.powi(3) - ya.powi(3)) / 3.0 * w; // ∫y² dA over both zones
+    let (kx, ky, kz) = (
+        b.longitudinal_stiffness,
+        b.lateral_stiffness,
+        b.vertical_stiffness,
+    );
+    p.ballast.tangential_support = TangentialSupport::Sides;
+    let k = SleeperModel::new(&p).k_ballast;
+    let face = h * l;
+    let mut want = nalgebra::Matrix6::<f64>::zeros();
+    want[(0, 0)] = kx * face;
+    want[(1, 1)] = ky * face;
+    want[(2, 2)] = kz * area;
+    want[(3, 3)] = ky * l * h.powi(3) / 12.0 + kz * y2;
+    want[(4, 4)] = kx * l * h.powi(3) / 12.0 + kz * 2.0 * zl * w.powi(3) / 12.0;
+    want[(5, 5)] = kx * h * l.powi(3) / 12.0;
+    let scale = want.amax();
+    for i in 0..6 {
+        for j in 0..6 {
+            assert!(
+                (k[(i, j)] - want[(i, j)]).abs() <= 1e-12 * scale,
+                "sides ({i},{j}): {} vs {}",
+                k[(i, j)],
+                want[(i, j)]
+            );
+        }
+    }
+    // No lateral–roll coupling about the centroid; with `bottom` there is, −k_y·A·h/2.
+    assert_eq!(k[(1, 3)], 0.0);
+    p.ballast.tangential_support = TangentialSupport::Bottom;
+    let kb = SleeperModel::new(&p).k_ballast;
+    let coupling = -ky * area * h / 2.0;
+    assert!((kb[(1, 3)] - coupling).abs() <= 1e-12 * coupling.abs());
+    assert!((kb[(0, 4)] - kx * area * h / 2.0).abs() <= 1e-12 * kx * area * h);
+    assert!((kb[(1, 1)] - ky * area).abs() <= 1e-12 * ky * area);
+    // The per-sleeper and per-rail-seat bases spread the coefficient over the face it acts
+    // on: the total lateral stiffness is then the coefficient itself (twice for two seats),
+    // whichever face carries it.
+    for (basis, seats) in [
+        (SupportBasis::PerSleeper, 1.0),
+        (SupportBasis::PerRailSeat, 2.0),
+    ] {
+        for t in [TangentialSupport::Bottom, TangentialSupport::Sides] {
+            p.ballast.basis = basis;
+            p.ballast.tangential_support = t;
+            let k = SleeperModel::new(&p).k_ballast;
+            for (d, coef) in [(0, kx), (1, ky), (2, kz)] {
+                let want = seats * coef;
+                assert!(
+                    (k[(d, d)] - want).abs() <= 1e-12 * want,
+                    "{basis:?} {t:?} direction {d}: {} vs {want}",
+                    k[(d, d)]
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn three_sleeper_models_share_the_side_ballast_support() {
+    use ballast::model::params::TangentialSupport;
+    use ballast::model::track::sleeper::SleeperModel;
+    // Every model reaches the ballast through its own shape functions, integrated exactly,
+    // and represents rigid motions exactly: the rigid-body projection of the ballast
+    // stiffness and damping must be the same for all three (1e-10: round-off of sums of
+    // a few hundred terms).
+    let mut p = TrackParams::default();
+    p.ballast.tangential_support = TangentialSupport::Sides;
+    // A longitudinal bed modulus unlike the lateral one, so that the x and y translations
+    // are not a degenerate pair of modes.
+    p.ballast.longitudinal_stiffness = 3e7;
+    // A solid with several layers and columns, so that the splits in z (and x = 0 on an
+    // element boundary) are exercised; and the default one.
+    let mut layered = p.clone();
+    layered.sleeper.solid_elements_height = 3;
+    layered.sleeper.solid_elements_width = 2;
+    let models = [
+        SleeperModel::with_kind(&p, SleeperKind::Rigid),
+        SleeperModel::with_kind(&p, SleeperKind::Beam),
+        SleeperModel::with_kind(&p, SleeperKind::Solid),
+        SleeperModel::with_kind(&layered, SleeperKind::Solid),
+    ];
+    let k0 = rigid_projection(&models[0], &models[0].k_ballast);
+    let c0 = rigid_projection(&models[0], &models[0].c_ballast);
+    for sm in &models[1..] {
+        let (k, c) = (
+            rigid_projection(sm, &sm.k_ballast),
+            rigid_projection(sm, &sm.c_ballast),
+        );
+        assert!(
+            (k - k0).amax() <= 1e-10 * k0.amax(),
+            "{}: K_b {k} vs {k0}",
+            sm.kind
+        );
+        assert!(
+            (c - c0).amax() <= 1e-10 * c0.amax(),
+            "{}: C_b {c} vs {c0}",
+            sm.kind
+        );
+    }
+    // The lateral rigid-body frequency on the ballast: with the bed on the mid-plane the
+    // lateral force is spread along the length and over the height like the mass, so a
+    // uniform lateral translation is an exact mode of every model (no elastic coupling),
+    // at f = √(k_y·h·L / m)/2π, the closed form of the rigid block. (Not for a solid
+    // meshed across its width: the mid-plane load meets only the x = 0 nodes while the
+    // mass is spread over the width, so the block shears slightly; measured −0.005 %.)
+    let s = &p.sleeper;
+    let f_rigid = (p.ballast.lateral_stiffness * s.height * s.length / s.mass).sqrt() / (2.0 * PI);
+    for sm in &models[..3] {
+        let (f, shapes) = common::generalized_modes(&(&sm.k + &sm.k_ballast), &sm.m);
+        let q = nalgebra::DVector::from_vec(sm.rigid_motion([0.0, 1.0, 0.0], [0.0; 3]));
+        // The mode most like the translation (M-weighted cosine).
+        let mq = &sm.m * &q;
+        let cos = |k: usize| {
+            let v = shapes.column(k);
+            v.dot(&mq).abs() / ((v.dot(&(&sm.m * v))).sqrt() * q.dot(&mq).sqrt())
+        };
+        let k = (0..f.len())
+            .max_by(|&a, &b| cos(a).partial_cmp(&cos(b)).unwrap())
+            .unwrap();
+        eprintln!(
+            "{}: lateral mode {:.4} Hz (closed form {f_rigid:.4} Hz), |cos| {:.9}",
+            sm.kind,
+            f[k],
+            cos(k)
+        );
+        assert!(
+            (f[k] - f_rigid).abs() <= 1e-8 * f_rigid,
+            "{}: {}",
+            sm.kind,
+            f[k]
+        );
+        assert!(cos(k) > 1.0 - 1e-9, "{}: not a pure translation", sm.kind);
     }
 }
