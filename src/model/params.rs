@@ -37,7 +37,13 @@ pub fn serialize_for_case_id<R>(f: impl FnOnce() -> R) -> R {
 /// `skip_serializing_if` of fields added after case ids were first stored (see
 /// [`serialize_for_case_id`]).
 fn omit_default_from_case_id<T: Default + PartialEq>(v: &T) -> bool {
-    FOR_CASE_ID.with(Cell::get) && *v == T::default()
+    omit_from_case_id(v, &T::default())
+}
+
+/// Whether a field added after case ids were first stored, now `v`, is left out of the
+/// serialization under way: inside [`serialize_for_case_id`] and at its default `default`.
+pub(crate) fn omit_from_case_id<T: PartialEq>(v: &T, default: &T) -> bool {
+    FOR_CASE_ID.with(Cell::get) && v == default
 }
 
 /// Complete parameter set for the track model.

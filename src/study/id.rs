@@ -13,7 +13,8 @@
 //!   (`measured:sha256:…`). A changed file therefore changes the id (its cases rerun),
 //!   while moving the study directory, or the file, does not.
 //!
-//! Parameter fields added after ids were first stored (so far `ballast.tangential_support`)
+//! Parameter fields added after ids were first stored (so far `ballast.tangential_support`
+//! and `receptance.points`)
 //! are left out of that JSON while they hold their default
 //! ([`serialize_for_case_id`](crate::model::params::serialize_for_case_id)): a new option
 //! changes the ids of the cases that set it and of no others.
@@ -49,46 +50,13 @@ struct IdInput<'a> {
     repeat: u32,
     params: &'a TrackParams,
     #[serde(skip_serializing_if = "Option::is_none")]
-    receptance: Option<IdReceptance<'a>>,
+    receptance: Option<&'a ReceptanceOptions>,
     #[serde(skip_serializing_if = "Option::is_none")]
     vehicle: Option<&'a VehicleParams>,
     #[serde(skip_serializing_if = "Option::is_none")]
     contact: Option<&'a ContactParams>,
     #[serde(skip_serializing_if = "Option::is_none")]
     time: Option<&'a TimeOptions>,
-}
-
-/// [`ReceptanceOptions`] as the id sees them: `points` (added after receptance ids were
-/// first stored) enters only when it is not the default, every point, so that the ids of
-/// cases that do not choose points did not change.
-#[derive(Serialize)]
-struct IdReceptance<'a> {
-    frequencies: &'a [f64],
-    directions: &'a [crate::solve::receptance::Direction],
-    positions: &'a [crate::solve::receptance::Position],
-    rails: crate::solve::receptance::Rails,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    points: Option<&'a [crate::solve::receptance::Point]>,
-}
-
-impl<'a> IdReceptance<'a> {
-    fn of(r: &'a ReceptanceOptions) -> Self {
-        // Destructured so that a new field cannot be forgotten here.
-        let ReceptanceOptions {
-            frequencies,
-            directions,
-            positions,
-            rails,
-            points,
-        } = r;
-        Self {
-            frequencies,
-            directions,
-            positions,
-            rails: *rails,
-            points: (*points != ReceptanceOptions::default().points).then_some(points),
-        }
-    }
 }
 
 /// `time.irregularity` in the form the id uses (see the module docs): canonical, with
@@ -142,7 +110,7 @@ pub fn case_identity(case: &Case) -> (String, u64) {
         time: None,
     };
     match case.kind {
-        StudyKind::Receptance => input.receptance = Some(IdReceptance::of(&case.receptance)),
+        StudyKind::Receptance => input.receptance = Some(&case.receptance),
         StudyKind::Time => {
             time = TimeOptions {
                 irregularity: canonical_irregularity(&case.time, &case.input_files),

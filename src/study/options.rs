@@ -32,8 +32,16 @@ pub struct ReceptanceOptions {
     /// Response points reported (the rows of `receptance.parquet`), each once: `rail`
     /// (driving point), `sleeper_centroid`, `sleeper_seat`. Default all three. Computing
     /// costs the same whatever is chosen (one solve gives every DOF); fewer points make
-    /// smaller tables. A single string stands for a list of one.
+    /// smaller tables. A single string stands for a list of one. Left out of the case id
+    /// while at its default, so that the ids of existing cases did not change.
+    #[serde(skip_serializing_if = "points_omitted_from_case_id")]
     pub points: Vec<Point>,
+}
+
+/// `skip_serializing_if` of [`ReceptanceOptions::points`]: see
+/// [`crate::model::params::serialize_for_case_id`].
+fn points_omitted_from_case_id(points: &Vec<Point>) -> bool {
+    crate::model::params::omit_from_case_id(points, &Point::ALL.to_vec())
 }
 
 impl Default for ReceptanceOptions {
