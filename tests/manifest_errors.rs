@@ -670,6 +670,23 @@ fn malformed_manifests_are_refused_with_located_messages() {
     assert!(failures.is_empty(), "\n{}", failures.join("\n\n"));
 }
 
+/// `ballast run FILE --out OUT` and `ballast plan FILE`: each command's name and output.
+fn run_and_plan(file: &str, out: &Path) -> [(&'static str, std::process::Output); 2] {
+    let ballast = |args: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_ballast"))
+            .args(args)
+            .output()
+            .unwrap()
+    };
+    [
+        (
+            "run",
+            ballast(&["run", file, "--out", out.to_str().unwrap()]),
+        ),
+        ("plan", ballast(&["plan", file])),
+    ]
+}
+
 #[test]
 fn missing_file_names_the_path() {
     let dir = tempfile::tempdir().unwrap();
@@ -688,22 +705,14 @@ fn missing_file_names_the_path() {
     // And from the command line: exit code 2, the path named, nothing written.
     let out = dir.path().join("out");
     let file = path.display().to_string();
-    for args in [
-        vec!["run", file.as_str(), "--out", out.to_str().unwrap()],
-        vec!["plan", file.as_str()],
-    ] {
-        let o = std::process::Command::new(env!("CARGO_BIN_EXE_ballast"))
-            .args(&args)
-            .output()
-            .unwrap();
+    for (command, o) in run_and_plan(&file, &out) {
         let stderr = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{}: {stderr}", args[0]);
+        assert_eq!(o.status.code(), Some(2), "{command}: {stderr}");
         assert!(
             stderr.contains(&format!("{file}: cannot read the study manifest: ")),
-            "{}: {stderr}",
-            args[0]
+            "{command}: {stderr}"
         );
-        assert!(!out.exists(), "{} wrote {}", args[0], out.display());
+        assert!(!out.exists(), "{command} wrote {}", out.display());
     }
 }
 
@@ -764,20 +773,13 @@ fn malformed_manifests_exit_2_from_the_cli_and_write_nothing() {
         let path = write(dir.path(), b);
         let file = path.display().to_string();
         let out = dir.path().join(format!("out-{}", b.name));
-        for args in [
-            vec!["run", file.as_str(), "--out", out.to_str().unwrap()],
-            vec!["plan", file.as_str()],
-        ] {
-            let o = std::process::Command::new(env!("CARGO_BIN_EXE_ballast"))
-                .args(&args)
-                .output()
-                .unwrap();
+        for (command, o) in run_and_plan(&file, &out) {
             let err = String::from_utf8_lossy(&o.stderr);
             if o.status.code() != Some(2) {
                 failures.push(format!(
                     "{} {}: exit {:?}",
                     b.name,
-                    args[0],
+                    command,
                     o.status.code()
                 ));
             }
@@ -786,12 +788,12 @@ fn malformed_manifests_exit_2_from_the_cli_and_write_nothing() {
                 if !err.contains(&frag) {
                     failures.push(format!(
                         "{} {}: stderr lacks {frag}:\n{err}",
-                        b.name, args[0]
+                        b.name, command
                     ));
                 }
             }
             if out.exists() {
-                failures.push(format!("{} {}: wrote {}", b.name, args[0], out.display()));
+                failures.push(format!("{} {}: wrote {}", b.name, command, out.display()));
             }
         }
     }

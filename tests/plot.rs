@@ -115,6 +115,11 @@ fn run_study(name: &str, manifest: &str) -> Study {
     let tmp = common::scratch_dir("plot", name);
     let m = tmp.join(format!("{name}.toml"));
     std::fs::write(&m, manifest).unwrap();
+    run_manifest(name, &m, &tmp)
+}
+
+/// Runs the manifest file `m` of study `name` as [`run_study`] does, into `tmp/<name>`.
+fn run_manifest(name: &str, m: &Path, tmp: &Path) -> Study {
     let dir = tmp.join(name);
     let out = ballast(&[
         "run",
@@ -287,6 +292,29 @@ fn check_report(stdout: &str, plots: &Path, names: &[String], ext: &[&str]) {
 }
 
 // ---------------------------------------------------------------------------------------
+/// The string column `name` of `df` (null as "").
+fn strings(df: &polars::prelude::DataFrame, name: &str) -> Vec<String> {
+    df.column(name)
+        .unwrap()
+        .str()
+        .unwrap()
+        .iter()
+        .map(|v| v.unwrap_or("").to_owned())
+        .collect()
+}
+
+/// Checks each receptance figure `names` in `plots`: SVG with the frequency and magnitude
+/// axis labels, `texts` and `curves` curves, and a PNG.
+fn check_receptance_figures(plots: &Path, names: &[String], texts: &[&str], curves: usize) {
+    for n in names {
+        let stem = plots.join(n);
+        let mut all = vec!["frequency (Hz)", "receptance magnitude (m/N)"];
+        all.extend_from_slice(texts);
+        check_svg(&stem, &all, curves);
+        check_png(&stem);
+    }
+}
+
 // Tests
 
 #[test]
@@ -302,22 +330,8 @@ fn receptance_study_one_figure_per_point_one_curve_per_case() {
     check_report(&stdout, &plots, &names, &["svg", "png"]);
     let units = read_units(&s.dir.join("receptance.parquet")).unwrap();
     assert_eq!(units["magnitude"], "m/N");
-    for n in &names {
-        let stem = plots.join(n);
-        check_svg(
-            &stem,
-            &[
-                "frequency (Hz)",
-                "receptance magnitude (m/N)",
-                "sleeper.kind=rigid",
-                "sleeper.kind=beam",
-                "100",
-                "1000",
-            ],
-            2,
-        );
-        check_png(&stem);
-    }
+    let kinds = ["sleeper.kind=rigid", "sleeper.kind=beam", "100", "1000"];
+    check_receptance_figures(&plots, &names, &kinds, 2);
     let svg = std::fs::read_to_string(plots.join(&names[0]).with_extension("svg")).unwrap();
     assert!(
         svg_texts(&svg)
@@ -437,14 +451,7 @@ fn categorical_time_study_bars_and_cases_without_a_log() {
     }
     assert_eq!(files(&s.dir.join("logs")).len(), 2);
     let cases = ballast::output::parquet::read_parquet(&dir.join("cases.parquet")).unwrap();
-    let ids: Vec<String> = cases
-        .column("case_id")
-        .unwrap()
-        .str()
-        .unwrap()
-        .iter()
-        .map(|s| s.unwrap().to_string())
-        .collect();
+    let ids = strings(&cases, "case_id");
     std::fs::copy(
         s.dir.join("logs").join(format!("{}.mcap", ids[1])),
         dir.join("logs").join(format!("{}.mcap", ids[1])),
@@ -541,26 +548,11 @@ fn quick_study_runs_and_plots_end_to_end() {
 fn shipped_receptance_study_runs_and_plots_end_to_end() {
     // studies/sleeper-receptance.toml as the README runs it: the small receptance study of
     // the three sleeper types (about a minute on 2 cores), then its figures.
-    let tmp = common::scratch_dir("plot", "sleeper-receptance");
-    let dir = tmp.join("sleeper-receptance");
     let manifest = Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/sleeper-receptance.toml");
-    let out = ballast(&[
-        "run",
-        manifest.to_str().unwrap(),
-        "--out",
-        dir.to_str().unwrap(),
-        "--quiet",
-    ]);
-    assert!(out.status.success(), "ballast run: {}", text(&out.stderr));
+    let tmp = common::scratch_dir("plot", "sleeper-receptance");
+    let dir = run_manifest("sleeper-receptance", &manifest, &tmp).dir;
     let cases = ballast::output::parquet::read_parquet(&dir.join("cases.parquet")).unwrap();
-    let status: Vec<String> = cases
-        .column("status")
-        .unwrap()
-        .str()
-        .unwrap()
-        .iter()
-        .map(|v| v.unwrap_or("").to_owned())
-        .collect();
+    let status = strings(&cases, "status");
     assert_eq!(status, ["ok", "ok", "ok"]);
     let r = ballast::output::parquet::read_parquet(&dir.join("receptance.parquet")).unwrap();
     // 3 sleeper types × 120 frequencies × 2 directions × 2 positions × 3 points.
@@ -578,21 +570,12 @@ fn shipped_receptance_study_runs_and_plots_end_to_end() {
     }
     assert_eq!(files(&plots), both(&names), "{stderr}");
     check_report(&stdout, &plots, &names, &["svg", "png"]);
-    for n in &names {
-        let stem = plots.join(n);
-        check_svg(
-            &stem,
-            &[
-                "frequency (Hz)",
-                "receptance magnitude (m/N)",
-                "sleeper.kind=rigid",
-                "sleeper.kind=beam",
-                "sleeper.kind=solid",
-            ],
-            3,
-        );
-        check_png(&stem);
-    }
+    let kinds = [
+        "sleeper.kind=rigid",
+        "sleeper.kind=beam",
+        "sleeper.kind=solid",
+    ];
+    check_receptance_figures(&plots, &names, &kinds, 3);
 }
 
 #[test]

@@ -203,6 +203,34 @@ fn timoshenko_ss_frequency(p: &TrackParams, l: f64, i: f64) -> f64 {
     w2.sqrt() / (2.0 * PI)
 }
 
+/// The frequency of the largest rail receptance in `freqs` on the rigid-sleeper track
+/// `base` under `load`, for each number of rail elements per bay in `meshes` (printed
+/// beside the analytic value `f_ss`).
+fn rail_peaks(
+    base: &TrackParams,
+    load: LoadCase,
+    freqs: &[f64],
+    meshes: &[usize],
+    f_ss: f64,
+) -> Vec<f64> {
+    meshes
+        .iter()
+        .map(|&ne| {
+            let mut p = base.clone();
+            p.layout.rail_elements_per_bay = ne;
+            p.sleeper.kind = SleeperKind::Rigid;
+            let model = TrackModel::build(&p).unwrap();
+            let mag = magnitudes(&model, load, freqs, "rail");
+            let f = peak_frequency(freqs, &mag);
+            eprintln!(
+                "pinned-pinned, {:?}, {ne} elements/bay: {f:.1} Hz (analytic {f_ss:.1} Hz)",
+                load.direction
+            );
+            f
+        })
+        .collect()
+}
+
 #[test]
 fn pinned_pinned_frequency_matches_timoshenko_and_converges() {
     faer::set_global_parallelism(faer::Par::Seq);
@@ -211,17 +239,7 @@ fn pinned_pinned_frequency_matches_timoshenko_and_converges() {
     // PHYSICS.md §3: 1083 Hz (an Euler beam would give 1456 Hz).
     assert!((f_ss - 1083.0).abs() < 2.0, "analytic {f_ss}");
     let freqs = frequency_range(950.0, 1250.0, 301, false);
-    let mut peaks = Vec::new();
-    for ne in [2, 4, 8] {
-        let mut p = base.clone();
-        p.layout.rail_elements_per_bay = ne;
-        p.sleeper.kind = SleeperKind::Rigid;
-        let model = TrackModel::build(&p).unwrap();
-        let mag = magnitudes(&model, vertical(Position::Midspan), &freqs, "rail");
-        let f = peak_frequency(&freqs, &mag);
-        eprintln!("pinned-pinned, {ne} elements/bay: {f:.1} Hz (analytic SS span {f_ss:.1} Hz)");
-        peaks.push(f);
-    }
+    let peaks = rail_peaks(&base, vertical(Position::Midspan), &freqs, &[2, 4, 8], f_ss);
     let e: Vec<f64> = peaks.iter().map(|f| (f - f_ss).abs() / f_ss).collect();
     assert!(
         e[2] <= e[1] + 1e-3 && e[1] <= e[0] + 1e-3,
@@ -250,17 +268,7 @@ fn lateral_pinned_pinned_frequency_matches_timoshenko_and_converges() {
         position: Position::Midspan,
         rails: Rails::Both,
     };
-    let mut peaks = Vec::new();
-    for ne in [2, 4, 8, 16] {
-        let mut p = base.clone();
-        p.layout.rail_elements_per_bay = ne;
-        p.sleeper.kind = SleeperKind::Rigid;
-        let model = TrackModel::build(&p).unwrap();
-        let mag = magnitudes(&model, load, &freqs, "rail");
-        let f = peak_frequency(&freqs, &mag);
-        eprintln!("lateral pinned-pinned, {ne} elements/bay: {f:.1} Hz (analytic {f_ss:.1} Hz)");
-        peaks.push(f);
-    }
+    let peaks = rail_peaks(&base, load, &freqs, &[2, 4, 8, 16], f_ss);
     // Convergence of the FE peak itself: each halving of the element length shrinks the
     // change at least twofold (measured 6.6, 1.4, 0.35 Hz: ratio ≈ 4, the O(h²) of the
     // consistent mass). The FE peak passes the analytic value between 4 and 8 elements
