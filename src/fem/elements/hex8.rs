@@ -755,7 +755,8 @@ mod tests {
             // The 2×2 cross-section mesh contains the 1×1 one.
             assert!(f2x2 < f1x1);
         }
-        // Shear locking of the fully integrated brick: still ~8–10 % stiff at n_len = 16.
+        // Shear locking of the fully integrated brick: still 8.4 % (2×2) and 10.5 % (1×1) stiff
+        // at n_len = 16 (measured: 137.0 and 139.6 Hz against Euler–Bernoulli 126.4 Hz).
         assert!(table[1][3] < 1.15 * f_eb && table[0][3] < 1.15 * f_eb);
     }
 
