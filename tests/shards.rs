@@ -572,26 +572,17 @@ fn bad_shard_values_are_refused_with_exit_code_2() {
     assert!(stderr(&o).contains("pass --slurm"), "{}", stderr(&o));
 }
 
-const TIME_MANIFEST: &str = r#"
-[study]
-name = "shard-time-test"
-description = "three speeds over german-low, rigid sleepers"
-kind = "time"
-
-[base]
-"layout.sleepers" = 106
-"time.run_up" = 0.0
-"sleeper.kind" = "rigid"
-"time.irregularity" = "german-low"
-
-[grid]
-"time.speed" = [160.0, 180.0, 200.0]
-"#;
-
 #[test]
 fn time_study_shards_have_one_schema_and_merge_to_the_unsharded_maxima_and_psd() {
     let dir = tempfile::tempdir().unwrap();
-    let m = write_manifest(dir.path(), TIME_MANIFEST);
+    let m = write_manifest(
+        dir.path(),
+        &rigid_time_manifest(
+            "shard-time-test",
+            "three speeds over german-low, rigid sleepers",
+            &[160.0, 180.0, 200.0],
+        ),
+    );
     let whole = dir.path().join("whole");
     assert_code(&run(&m, &whole, &[], &[]), 0);
     let out = dir.path().join("sharded");

@@ -35,21 +35,14 @@ const DECIMATION: usize = 10;
 /// The default Welch segment, s.
 const PSD_SEGMENT: f64 = 0.1;
 
-const MANIFEST: &str = r#"
-[study]
-name = "time-study-test"
-description = "two speeds over german-low, rigid sleepers"
-kind = "time"
-
-[base]
-"layout.sleepers" = 106
-"time.run_up" = 0.0
-"sleeper.kind" = "rigid"
-"time.irregularity" = "german-low"
-
-[grid]
-"time.speed" = [160.0, 200.0]
-"#;
+/// The study of these tests: [`SPEEDS`] over german-low, rigid sleepers.
+fn manifest() -> String {
+    cli::rigid_time_manifest(
+        "time-study-test",
+        "two speeds over german-low, rigid sleepers",
+        &SPEEDS,
+    )
+}
 
 /// The static wheel load of Table A1: (car body 48 000 kg + 2 bogies × 3 300 kg + 4
 /// wheelsets × 2 400 kg) · 9.81 m/s² / 8 wheels ≈ 78.7 kN.
@@ -390,7 +383,7 @@ fn file_names(dir: &Path) -> Vec<String> {
 // ---------------------------------------------------------------------------------------
 // The shared finished study
 
-/// A finished run of [`MANIFEST`]; never written to by the tests.
+/// A finished run of [`manifest`]; never written to by the tests.
 struct Shared {
     manifest: PathBuf,
     out: PathBuf,
@@ -399,14 +392,14 @@ struct Shared {
     ids: Vec<String>,
 }
 
-/// Runs [`MANIFEST`] once per test process, in a directory under the target's test
+/// Runs [`manifest`] once per test process, in a directory under the target's test
 /// temporary directory (removed by `cargo clean`; those older than an hour, left by earlier
 /// test runs, are removed here).
 fn shared() -> &'static Shared {
     static S: OnceLock<Shared> = OnceLock::new();
     S.get_or_init(|| {
         let dir = common::scratch_dir("time_study", "shared");
-        let manifest = write_manifest(&dir, "study.toml", MANIFEST);
+        let manifest = write_manifest(&dir, "study.toml", &manifest());
         let out = dir.join("out");
         let o = run(&manifest, &out, &[]);
         assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
@@ -976,7 +969,7 @@ fn rerun_skips_finished_time_cases_and_keeps_the_tables() {
 fn a_failing_time_case_is_recorded_and_rerun_alone() {
     let s = shared();
     let dir = tempfile::tempdir().unwrap();
-    let m = write_manifest(dir.path(), "study.toml", MANIFEST);
+    let m = write_manifest(dir.path(), "study.toml", &manifest());
     let out = dir.path().join("out");
     let o = run(&m, &out, &[("BALLAST_FAIL_CASE", "1")]);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
@@ -1033,7 +1026,7 @@ fn a_failing_time_case_is_recorded_and_rerun_alone() {
 #[test]
 fn a_non_finite_or_panicking_time_case_fails_without_results_or_log() {
     let dir = tempfile::tempdir().unwrap();
-    let m = write_manifest(dir.path(), "study.toml", MANIFEST);
+    let m = write_manifest(dir.path(), "study.toml", &manifest());
     let out = dir.path().join("out");
     // Case 0 gets a NaN in its first signal after the simulation; case 1 panics.
     let o = run(&m, &out, &[("BALLAST_FAIL_CASE", "0:nan,1:panic")]);
@@ -1118,7 +1111,7 @@ print(json.dumps({{"speeds": speeds, "psd": per_case}}))
 fn plan_of_a_time_study_lists_the_cases_and_sizes_and_writes_nothing() {
     let s = shared();
     let dir = tempfile::tempdir().unwrap();
-    let m = write_manifest(dir.path(), "study.toml", MANIFEST);
+    let m = write_manifest(dir.path(), "study.toml", &manifest());
     let o = ballast(&["plan", "study.toml"], &[], Some(dir.path()));
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let text = String::from_utf8_lossy(&o.stdout);

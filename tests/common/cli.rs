@@ -36,6 +36,33 @@ pub fn write_manifest(dir: &Path, text: &str) -> PathBuf {
     p
 }
 
+/// A small time study (a few seconds a case): rigid sleepers over german-low on a
+/// 106-sleeper track without run-up, one case per speed in `speeds` (km/h).
+pub fn rigid_time_manifest(name: &str, description: &str, speeds: &[f64]) -> String {
+    let speeds = speeds
+        .iter()
+        .map(|v| format!("{v:?}"))
+        .collect::<Vec<_>>()
+        .join(", ");
+    format!(
+        r#"
+[study]
+name = "{name}"
+description = "{description}"
+kind = "time"
+
+[base]
+"layout.sleepers" = 106
+"time.run_up" = 0.0
+"sleeper.kind" = "rigid"
+"time.irregularity" = "german-low"
+
+[grid]
+"time.speed" = [{speeds}]
+"#
+    )
+}
+
 /// stderr as text.
 pub fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
