@@ -360,7 +360,7 @@ pub fn run_study(
 ) -> Result<(RunSummary, Vec<Option<CaseRecord>>), RunError> {
     let t0 = Instant::now();
     let started = SystemTime::now();
-    let cases = study.cases();
+    let cases = study.case_list();
     std::fs::create_dir_all(&opts.out)
         .map_err(|e| RunError(format!("cannot create {}: {e}", opts.out.display())))?;
     let at = match opts.shard {
@@ -449,9 +449,9 @@ pub fn run_study(
     }
     summary.interrupted = STOP.load(Ordering::SeqCst);
     summary.wall_time_s = t0.elapsed().as_secs_f64();
-    let pick = |v: &[Option<CaseRecord>]| selected.iter().map(|&k| v[k].clone()).collect();
     let shard_cases: Vec<Case> = selected.iter().map(|&k| cases[k].clone()).collect();
-    let shard_records: Vec<Option<CaseRecord>> = pick(&records);
+    let shard_records: Vec<Option<CaseRecord>> =
+        selected.iter().map(|&k| records[k].clone()).collect();
     let shard_reused: Vec<bool> = selected.iter().map(|&k| reused[k]).collect();
     write_tables(
         study,
@@ -601,7 +601,7 @@ pub fn case_states(study: &Study, out: &Path) -> Vec<CaseState> {
 pub fn merge_study(study: &Study, out: &Path) -> Result<Vec<Option<CaseRecord>>, RunError> {
     let t0 = Instant::now();
     let started = SystemTime::now();
-    let cases = study.cases();
+    let cases = study.case_list();
     let records: Vec<Option<CaseRecord>> = cases
         .iter()
         .map(|c| {
@@ -611,7 +611,7 @@ pub fn merge_study(study: &Study, out: &Path) -> Result<Vec<Option<CaseRecord>>,
         .collect();
     let reused: Vec<bool> = records.iter().map(Option::is_some).collect();
     write_manifest(study, out, TablesAt::Study)?;
-    write_tables(study, &cases, &records, &reused, out, TablesAt::Study)?;
+    write_tables(study, cases, &records, &reused, out, TablesAt::Study)?;
     let count = |s: Status| records.iter().flatten().filter(|r| r.status == s).count();
     let extra = serde_json::json!({
         "merged": true,
