@@ -79,8 +79,9 @@
 //! Values: numbers for float parameters (an integer such as `40` is fine; `nan` and `inf`
 //! are not), whole numbers for counts (`40`, not `40.0`), names for choices (e.g.
 //! `sleeper.kind` ∈ `rigid`, `beam`, `solid`; `ballast.basis` ∈ `per_area`,
-//! `per_sleeper`, `per_rail_seat`; `ballast.tangential_support` ∈ `bottom`, `sides`). For list options (`receptance.directions`,
-//! `receptance.positions`, `time.log_groups`) a single name stands for a list of one.
+//! `per_sleeper`, `per_rail_seat`; `ballast.tangential_support` ∈ `bottom`, `sides`). For
+//! list options (`receptance.directions`, `receptance.positions`, `receptance.points`,
+//! `time.log_groups`) a single name stands for a list of one.
 //! Fixed-size numeric parameters (e.g. a `[f64; 3]` field such as a suspension stiffness
 //! per direction) take a list of exactly that many numbers; as an axis, a list of such
 //! lists.
