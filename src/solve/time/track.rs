@@ -29,7 +29,11 @@ use crate::fem::elements::timoshenko::{self, Shape6x12};
 use crate::model::track::TrackModel;
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::sparse::SparseColMatRef;
-use faer::sparse::linalg::cholesky::{LltRef, SymbolicCholesky, factorize_symbolic_cholesky};
+use faer::sparse::linalg::SupernodalThreshold;
+use faer::sparse::linalg::cholesky::{
+    CholeskySymbolicParams, LltRef, SymbolicCholesky, SymbolicCholeskyRaw,
+    factorize_symbolic_cholesky,
+};
 use faer::{Conj, MatMut, Par};
 use nalgebra::{SMatrix, SVector};
 
@@ -44,13 +48,46 @@ pub enum TrackStepError {
     NotPositiveDefinite(String),
 }
 
-/// The effective matrix's Cholesky factor: computed once per case and only read after
-/// that, so several track states (e.g. cases run in lock step) can share it. Solves take
-/// the caller's scratch memory ([`Self::scratch`]).
+/// The effective matrix's Cholesky factor: computed once per case (or once per batch of
+/// cases run in lock step) and only read after that, so several track states can share
+/// it. Solves take the caller's scratch memory ([`Self::scratch`], [`BatchBuffer`]).
+///
+/// **Simplicial, always.** The factor is faer's *simplicial* LLᵀ (column by column, the
+/// diagonal first in each column), forced whatever faer's supernodal heuristic would pick:
+/// its triangular solves apply the same scalar operations in the same order to every
+/// right-hand side, so that a column's result does not depend on how many other columns
+/// are solved with it or where it sits among them. The step loop's solves go through
+/// [`Self::solve_columns`], this crate's own kernel over faer's symbolic structure and
+/// values: it interleaves the right-hand sides (row-major across the batch) so that each
+/// entry of L is loaded once and applied to all of them, and it repeats faer's per-column
+/// arithmetic exactly (`x_j ← x_j·(1/l_jj)`, `x_i ← x_i − l_ij·x_j` forward; backward the
+/// column's entries accumulated in reverse storage order from zero, then
+/// `x_j ← (x_j − acc)·(1/l_jj)`), so one column through it is bit-identical to faer's own
+/// solve (tested), and k columns are bit-identical to k single solves. (A supernodal
+/// factor's dense kernels block the columns differently by their count, so they could not
+/// promise that.)
 pub struct EffectiveFactor {
     symbolic: SymbolicCholesky<usize>,
     l_values: Vec<f64>,
     n: usize,
+    /// L's column pointers and row indices (32-bit), faer's simplicial storage order.
+    l_col_ptr: Vec<u32>,
+    l_row: Vec<u32>,
+    /// The fill-reducing permutation: row i of the permuted system is row `perm_fwd[i]`
+    /// of the original; `perm_inv` its inverse.
+    perm_fwd: Vec<u32>,
+    perm_inv: Vec<u32>,
+}
+
+/// Most right-hand sides [`EffectiveFactor::solve_columns`] interleaves in one pass; more
+/// are solved in passes of this many.
+pub const MAX_INTERLEAVE: usize = 8;
+
+/// The interleaved work array of [`EffectiveFactor::solve_columns`], owned by whoever
+/// solves (grown on first use, then reused: no allocation in the step loop).
+#[derive(Debug, Default)]
+pub struct BatchBuffer {
+    x: Vec<f64>,
 }
 
 impl EffectiveFactor {
@@ -65,9 +102,25 @@ impl EffectiveFactor {
             sys.symbolic.as_ref(),
             faer::Side::Lower,
             Default::default(),
-            Default::default(),
+            CholeskySymbolicParams {
+                supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SIMPLICIAL,
+                ..Default::default()
+            },
         )
         .map_err(|e| TrackStepError::NotPositiveDefinite(format!("{e:?}")))?;
+        let SymbolicCholeskyRaw::Simplicial(simplicial) = symbolic.raw() else {
+            unreachable!("a simplicial factor was forced");
+        };
+        let l = simplicial.factor();
+        let to_u32 = |v: &[usize]| v.iter().map(|&i| i as u32).collect::<Vec<u32>>();
+        let (l_col_ptr, l_row) = (to_u32(l.col_ptr()), to_u32(l.row_idx()));
+        let (perm_fwd, perm_inv) = match symbolic.perm() {
+            Some(p) => {
+                let (f, i) = p.arrays();
+                (to_u32(f), to_u32(i))
+            }
+            None => ((0..n as u32).collect(), (0..n as u32).collect()),
+        };
         let mut scratch = MemBuffer::new(
             symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()),
         );
@@ -75,6 +128,10 @@ impl EffectiveFactor {
             l_values: vec![0.0; symbolic.len_val()],
             symbolic,
             n,
+            l_col_ptr,
+            l_row,
+            perm_fwd,
+            perm_inv,
         };
         let a = SparseColMatRef::new(sys.symbolic.as_ref(), &vals);
         f.symbolic
@@ -112,11 +169,92 @@ impl EffectiveFactor {
         );
     }
 
-    /// Solves `K̂ x = b` in place for one vector.
+    /// Solves `K̂ x = b` in place for one vector (faer's own solve).
     pub fn solve_vec(&self, x: &mut [f64], scratch: &mut Scratch) {
         let n = self.n;
         let m = faer::MatMut::from_column_major_slice_mut(x, n, 1);
         self.solve_in_place(m, scratch);
+    }
+
+    /// Solves `K̂ xᵢ = bᵢ` in place for every vector of `cols` (each of length n), with the
+    /// interleaved kernel (type docs): passes of up to [`MAX_INTERLEAVE`] columns, each
+    /// column's result bit-identical to a solve of it alone.
+    pub fn solve_columns(&self, cols: &mut [&mut [f64]], buf: &mut BatchBuffer) {
+        for chunk in cols.chunks_mut(MAX_INTERLEAVE) {
+            match chunk.len() {
+                1 => self.interleaved::<1>(chunk, buf),
+                2 => self.interleaved::<2>(chunk, buf),
+                3 => self.interleaved::<3>(chunk, buf),
+                4 => self.interleaved::<4>(chunk, buf),
+                5 => self.interleaved::<5>(chunk, buf),
+                6 => self.interleaved::<6>(chunk, buf),
+                7 => self.interleaved::<7>(chunk, buf),
+                8 => self.interleaved::<8>(chunk, buf),
+                _ => unreachable!("chunks of at most MAX_INTERLEAVE"),
+            }
+        }
+    }
+
+    /// The kernel for exactly `K` columns: gather (permuted) into rows of K, forward and
+    /// backward substitution with faer's per-column arithmetic, scatter back.
+    fn interleaved<const K: usize>(&self, cols: &mut [&mut [f64]], buf: &mut BatchBuffer) {
+        let n = self.n;
+        debug_assert_eq!(cols.len(), K);
+        if buf.x.len() < n * K {
+            buf.x.resize(n * K, 0.0);
+        }
+        let x = &mut buf.x[..n * K];
+        let (cp, ri, lv) = (&self.l_col_ptr, &self.l_row, &self.l_values);
+        for (i, &src) in self.perm_fwd.iter().enumerate() {
+            for c in 0..K {
+                x[i * K + c] = cols[c][src as usize];
+            }
+        }
+        // Forward: L y = b.
+        for j in 0..n {
+            let (a, b) = (cp[j] as usize, cp[j + 1] as usize);
+            let dinv = 1.0 / lv[a];
+            let mut xj = [0.0f64; K];
+            {
+                let row: &mut [f64; K] = (&mut x[j * K..j * K + K]).try_into().unwrap();
+                for c in 0..K {
+                    xj[c] = row[c] * dinv;
+                    row[c] = xj[c];
+                }
+            }
+            for p in a + 1..b {
+                let i = ri[p] as usize;
+                let l = lv[p];
+                let row: &mut [f64; K] = (&mut x[i * K..i * K + K]).try_into().unwrap();
+                for c in 0..K {
+                    row[c] -= l * xj[c];
+                }
+            }
+        }
+        // Backward: Lᵀ x = y.
+        for j in (0..n).rev() {
+            let (a, b) = (cp[j] as usize, cp[j + 1] as usize);
+            let mut acc = [0.0f64; K];
+            for p in (a + 1..b).rev() {
+                let i = ri[p] as usize;
+                let l = lv[p];
+                let row: &[f64; K] = (&x[i * K..i * K + K]).try_into().unwrap();
+                for c in 0..K {
+                    acc[c] += l * row[c];
+                }
+            }
+            let dinv = 1.0 / lv[a];
+            let row: &mut [f64; K] = (&mut x[j * K..j * K + K]).try_into().unwrap();
+            for c in 0..K {
+                row[c] = (row[c] - acc[c]) * dinv;
+            }
+        }
+        for (i, &src) in self.perm_inv.iter().enumerate() {
+            let s = src as usize;
+            for c in 0..K {
+                cols[c][i] = x[s * K + c];
+            }
+        }
     }
 
     /// Order of the matrix.
@@ -490,7 +628,7 @@ pub struct TrackState {
     pub work: Vec<f64>,
     a_h: Vec<f64>,
     v_h: Vec<f64>,
-    scratch: Scratch,
+    buf: BatchBuffer,
 }
 
 impl TrackSystem {
@@ -512,7 +650,7 @@ impl TrackSystem {
             work: vec![0.0; n],
             a_h: vec![0.0; n],
             v_h: vec![0.0; n],
-            scratch: self.factor.scratch(1),
+            buf: BatchBuffer::default(),
         }
     }
 
@@ -526,14 +664,29 @@ impl TrackSystem {
         self.c.sub_mul(&st.v_h, &mut st.rhs_hist);
     }
 
-    /// The track solve of a step, for the contact forces on the rail heads `loads`
-    /// (point, force): `st.work = K̂⁻¹ (rhs_hist + Σ loads)`.
-    pub fn solve(&self, st: &mut TrackState, loads: impl Iterator<Item = (RailPoint, [f64; 3])>) {
+    /// The right-hand side of a step's track solve, for the contact forces on the rail
+    /// heads `loads` (point, force): `st.work = rhs_hist + Σ loads`.
+    pub fn load(&self, st: &mut TrackState, loads: impl Iterator<Item = (RailPoint, [f64; 3])>) {
         st.work.copy_from_slice(&st.rhs_hist);
         for (p, f) in loads {
             p.add_load(f, &mut st.work);
         }
-        self.factor.solve_vec(&mut st.work, &mut st.scratch);
+    }
+
+    /// The track solve of a step: `st.work = K̂⁻¹ (rhs_hist + Σ loads)` ([`Self::load`],
+    /// then [`Self::solve_loaded`] of this one state).
+    pub fn solve(&self, st: &mut TrackState, loads: impl Iterator<Item = (RailPoint, [f64; 3])>) {
+        self.load(st, loads);
+        let TrackState { work, buf, .. } = st;
+        self.factor.solve_columns(&mut [work.as_mut_slice()], buf);
+    }
+
+    /// The track solves of several states in lock step, each loaded by [`Self::load`]:
+    /// `work = K̂⁻¹ work` for every state, through one interleaved pass over the factor
+    /// (each state's result bit-identical to its solve alone). `buf` is the batch's work
+    /// array.
+    pub fn solve_loaded(&self, works: &mut [&mut [f64]], buf: &mut BatchBuffer) {
+        self.factor.solve_columns(works, buf);
     }
 
     /// Stored entries of M and C that [`Self::prepare`] reads each step (their lower
