@@ -41,6 +41,7 @@
 
 pub mod coupled;
 pub mod envelope;
+pub mod lockstep;
 pub mod options;
 pub mod run;
 pub mod scheme;
@@ -63,15 +64,15 @@ use crate::model::vehicle::{N_DOF, VehicleModel, VehicleParams, VehicleVector};
 use crate::solve::statics::StaticSolver;
 use coupled::{WheelsetKinematics, wheelset_forces};
 use envelope::{Envelope, EnvelopeRow};
+pub use lockstep::simulate_batch;
 use nalgebra::{DMatrix, DVector, SMatrix, SVector};
 pub use options::TimeOptions;
 pub use run::{PROBE_CLEARANCE, RunPlan, plan_run, run_window};
-use scheme::Coefficients;
 use sections::{SectionRow, Sections};
 use signals::idx;
 use std::time::{Duration, Instant};
 use stream::{OutputPipeline, RecordSink, StreamSummary};
-use track::{EffectiveFactor, LocalFlexibility, RailGeometry, RailPoint, TrackSystem};
+use track::RailPoint;
 use vehicle::VehicleStepper;
 use window::TrackWindow;
 
@@ -119,6 +120,9 @@ pub enum TimeError {
     /// The observer (e.g. the MCAP log) failed.
     #[error("{0}")]
     Observer(String),
+    /// The case's code panicked (a bug): the case fails, the others of its batch go on.
+    #[error("panicked: {0}")]
+    Panicked(String),
 }
 
 /// Everything a run needs.
@@ -299,7 +303,8 @@ pub fn simulate_recorded(input: &TimeInput<'_>) -> Result<(TimeResult, Recorder)
     Ok((r, rec))
 }
 
-/// Runs one case; `observer` sees every output record as it is produced.
+/// Runs one case; `observer` sees every output record as it is produced. (A batch of
+/// one: [`lockstep::simulate_batch`].)
 ///
 /// # Errors
 /// [`TimeError`]: invalid parameters, a run that does not fit, an unbuildable
@@ -309,7 +314,52 @@ pub fn simulate_with(
     input: &TimeInput<'_>,
     observer: &mut dyn Observer,
 ) -> Result<TimeResult, TimeError> {
-    let t_setup = Instant::now();
+    let mut obs: [&mut dyn Observer; 1] = [observer];
+    lockstep::simulate_batch(std::slice::from_ref(input), &mut obs)
+        .pop()
+        .expect("one result")
+}
+
+/// What decides a time case's track effective matrix `αM + γC + K`: the resolved track
+/// parameters with the track model's sleepers (the window's, or the finite track's), the
+/// scheme and the time step. Cases with equal keys can share one factor
+/// ([`lockstep`]); nothing else of a case (irregularity, vehicle, contact, speed,
+/// distance, outputs) enters the matrix.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrackKey {
+    /// The track parameters, `layout.sleepers` set to the track model's.
+    pub track: TrackParams,
+    /// The scheme.
+    pub scheme: options::Scheme,
+    /// The time step, s.
+    pub dt: f64,
+}
+
+impl TrackKey {
+    /// The key of a case on `track` with `opts`, whose run is `plan`.
+    pub fn of(track: &TrackParams, opts: &TimeOptions, plan: &RunPlan) -> Self {
+        let mut track = track.clone();
+        track.layout.sleepers = plan.sleepers;
+        Self {
+            track,
+            scheme: opts.scheme,
+            dt: opts.dt,
+        }
+    }
+}
+
+/// A case's own set-up before its track: the vehicle, the contact law, the run.
+pub(crate) struct Prologue {
+    veh: VehicleModel,
+    law: ContactModel,
+    offsets: Vec<f64>,
+    plan: RunPlan,
+    started: Instant,
+}
+
+/// The vehicle, the contact law and the run of `input`, and the key of its track.
+pub(crate) fn prologue(input: &TimeInput<'_>) -> Result<(Prologue, TrackKey), TimeError> {
+    let started = Instant::now();
     let opts = input.options;
     input
         .vehicle
@@ -320,54 +370,254 @@ pub fn simulate_with(
     let offsets: Vec<f64> = veh.wheelsets.iter().map(|w| w.x).collect();
     let profile = measured_extent(opts)?;
     let plan = plan_run(opts, &input.track.layout, &offsets, profile).map_err(TimeError::Run)?;
-    let mut track_params = input.track.clone();
-    track_params.layout.sleepers = plan.sleepers;
-    let model = TrackModel::build(&track_params)
-        .map_err(|e| TimeError::Invalid(InvalidParam::describe_all(&e)))?;
-    // The contact geometry (the profile table is built here, once per case).
-    let seat_offset = model.params.sleeper.rail_seat_offset;
-    let tread = law
-        .geometry(
-            input.contact,
-            seat_offset,
-            input.vehicle.wheel_radius,
-            veh.static_wheel_load(),
-            opts.base_dir_or_cwd(),
-        )
-        .map_err(|e| TimeError::Invalid(format!("contact geometry: {e}")))?;
-    let geo = RailGeometry::new(&model);
-    let speed = plan.speed;
-    let dt = plan.dt;
-    let steps = plan.steps;
-    let c0 = plan.c0;
-    let mut win = TrackWindow::new(&model, plan.origin0, plan.centre_lo);
-    // Irregularity along the track (x from 0).
-    let irregularity: Option<Irregularity> = match opts.try_irregularity_spec() {
-        Err(e) => return Err(TimeError::Irregularity(e)),
-        Ok(None) => None,
-        Ok(Some(spec)) => {
-            let mut b = BuildOptions::defaults_for(&spec, Some(plan.extent_end + 1.0));
-            b.seed = input.seed;
-            b.taper_m = 0.0;
-            let irr = spec
-                .build(&b)
-                .map_err(|e| TimeError::Irregularity(e.to_string()))?;
-            Some(irr)
+    let key = TrackKey::of(input.track, opts, &plan);
+    Ok((
+        Prologue {
+            veh,
+            law,
+            offsets,
+            plan,
+            started,
+        },
+        key,
+    ))
+}
+
+/// One case's run on a shared track ([`lockstep::SharedTrack`]), advanced a step at a
+/// time: [`Self::begin_step`] (window, history, contact prediction, the first track
+/// right-hand side), then the caller's track solve and [`Self::after_solve`] until it
+/// returns true, then [`Self::end_step`]; at the end [`Self::finish`].
+pub(crate) struct CaseRun<'a> {
+    shared: &'a lockstep::SharedTrack,
+    opts: &'a TimeOptions,
+    observer: &'a mut dyn Observer,
+    plan: RunPlan,
+    veh: VehicleModel,
+    law: ContactModel,
+    tread: WheelsetGeometry,
+    offsets: Vec<f64>,
+    irregularity: Option<Irregularity>,
+    irr_step: f64,
+    t_rows: [SMatrix<f64, 3, 6>; 8],
+    stat_loads: [f64; 8],
+    stat_rail_z: [f64; 8],
+    win: TrackWindow,
+    trk: track::TrackState,
+    vst: VehicleStepper,
+    gt: [SMatrix<f64, N_DOF, 3>; 8],
+    p0: f64,
+    pipeline: OutputPipeline,
+    sections: Sections,
+    env: Envelope,
+    raw: Vec<f64>,
+    forces: WheelForces,
+    f_prev: WheelForces,
+    f_base: WheelForces,
+    f_try: WheelForces,
+    d_base: WheelForces,
+    vh_rail: [[f64; 3]; 8],
+    a_blocks: [[SMatrix<f64, 3, 3>; 8]; 8],
+    jacobian: Jacobian,
+    have_base: bool,
+    /// The step being computed (0 = the static start, recorded).
+    step: usize,
+    /// Track solves of this step.
+    solves: usize,
+    solves_total: usize,
+    max_solves: usize,
+    points: [RailPoint; 8],
+    irr: [[f64; 3]; 8],
+    xs: [f64; 8],
+    timing: Timing,
+}
+
+impl<'a> CaseRun<'a> {
+    /// Sets the case up on `shared` (whose key is the case's): contact geometry,
+    /// irregularity, static equilibrium, steppers, outputs; records step 0.
+    pub(crate) fn new(
+        input: &'a TimeInput<'a>,
+        pro: Prologue,
+        shared: &'a lockstep::SharedTrack,
+        observer: &'a mut dyn Observer,
+    ) -> Result<Self, TimeError> {
+        let Prologue {
+            veh,
+            law,
+            offsets,
+            plan,
+            started,
+        } = pro;
+        let opts = input.options;
+        let model = &shared.model;
+        let geo = &shared.geo;
+        // The contact geometry (the profile table is built here, once per case).
+        let seat_offset = model.params.sleeper.rail_seat_offset;
+        let tread = law
+            .geometry(
+                input.contact,
+                seat_offset,
+                input.vehicle.wheel_radius,
+                veh.static_wheel_load(),
+                opts.base_dir_or_cwd(),
+            )
+            .map_err(|e| TimeError::Invalid(format!("contact geometry: {e}")))?;
+        let win = TrackWindow::new(model, plan.origin0, plan.centre_lo);
+        // Irregularity along the track (x from 0).
+        let irregularity: Option<Irregularity> = match opts.try_irregularity_spec() {
+            Err(e) => return Err(TimeError::Irregularity(e)),
+            Ok(None) => None,
+            Ok(Some(spec)) => {
+                let mut b = BuildOptions::defaults_for(&spec, Some(plan.extent_end + 1.0));
+                b.seed = input.seed;
+                b.taper_m = 0.0;
+                let irr = spec
+                    .build(&b)
+                    .map_err(|e| TimeError::Irregularity(e.to_string()))?;
+                Some(irr)
+            }
+        };
+        let irr_step = irregularity.as_ref().map_or(0.01, |i| i.step_m);
+        // Contact geometry: wheel k on the rail of its side.
+        let lateral = |k: usize| tread.contact_lateral(side_of(k), seat_offset);
+        let t_rows: [SMatrix<f64, 3, 6>; 8] =
+            std::array::from_fn(|k| veh.wheelsets[k / 2].contact_row(lateral(k)));
+        let first = |k: usize| veh.wheelsets[k / 2].first_dof;
+        // Static equilibrium.
+        let points0: [RailPoint; 8] = {
+            let c = plan.centre_at(0);
+            std::array::from_fn(|k| geo.point(side_of(k), win.relative(c + offsets[k / 2])))
+        };
+        let stat = static_equilibrium(model, &veh, &law, &tread, &points0, &t_rows, &first)?;
+        // Steppers: the track's state on the shared operators.
+        let coef = shared.coef;
+        let trk = shared.system.state(coef, &stat.x_track);
+        let vst = VehicleStepper::new(&veh, coef, &stat.x_vehicle);
+        // G_V Tᵀ of each wheel: the vehicle's response to a unit contact force.
+        let gt: [SMatrix<f64, N_DOF, 3>; 8] = std::array::from_fn(|k| {
+            let mut m = SMatrix::<f64, N_DOF, 3>::zeros();
+            let tt = t_rows[k].transpose();
+            for c in 0..3 {
+                for r in 0..N_DOF {
+                    let mut s = 0.0;
+                    for j in 0..6 {
+                        s += vst.g[(r, first(k) + j)] * tt[(j, c)];
+                    }
+                    m[(r, c)] = s;
+                }
+            }
+            m
+        });
+        // Outputs.
+        let p0 = veh.static_wheel_load();
+        let (steps, dt, speed, c0) = (plan.steps, plan.dt, plan.speed, plan.c0);
+        let analysis_start = plan.analysis_start;
+        let pipeline = OutputPipeline::new(
+            steps,
+            dt,
+            opts.lowpass,
+            analysis_start,
+            opts.psd_segment_steps(),
+        );
+        let sections = Sections::new(opts.section_length, c0, speed * dt, steps, analysis_start);
+        let rows = (plan.distance / plan.spacing).ceil() as usize + plan.sleepers + 2;
+        let passage = envelope::Passage {
+            c0,
+            step_m: speed * dt,
+            half: plan.passage_half,
+        };
+        let env = Envelope::new(
+            model,
+            win.first,
+            dt,
+            opts.lowpass,
+            analysis_start,
+            passage,
+            rows,
+        );
+        let mut forces = [[0.0f64; 3]; 8];
+        for k in 0..8 {
+            forces[k] = [0.0, 0.0, -stat.loads[k]];
         }
-    };
-    let irr_step = irregularity.as_ref().map_or(0.01, |i| i.step_m);
-    let irr_at = |x: f64, travelled: f64, side: Side| -> [f64; 3] {
-        let Some(irr) = &irregularity else {
+        let mut run = Self {
+            shared,
+            opts,
+            observer,
+            veh,
+            law,
+            tread,
+            offsets,
+            irregularity,
+            irr_step,
+            t_rows,
+            stat_loads: stat.loads,
+            stat_rail_z: stat.rail_z,
+            win,
+            trk,
+            vst,
+            gt,
+            p0,
+            pipeline,
+            sections,
+            env,
+            raw: vec![0.0; signals::signals().len()],
+            forces,
+            f_prev: forces,
+            f_base: [[0.0; 3]; 8],
+            f_try: [[0.0; 3]; 8],
+            d_base: [[0.0; 3]; 8],
+            vh_rail: [[0.0; 3]; 8],
+            a_blocks: [[SMatrix::<f64, 3, 3>::zeros(); 8]; 8],
+            jacobian: Jacobian { lu: None, age: 0 },
+            have_base: false,
+            step: 0,
+            solves: 0,
+            solves_total: 0,
+            max_solves: 0,
+            points: points0,
+            irr: [[0.0; 3]; 8],
+            xs: [0.0; 8],
+            timing: Timing::default(),
+            plan,
+        };
+        run.xs = run.positions(0);
+        let t_out = Instant::now();
+        run.record(0);
+        run.push_outputs(0, 0.0)?;
+        run.timing.setup = started.elapsed();
+        run.timing.outputs += t_out.elapsed();
+        Ok(run)
+    }
+
+    /// Adds the case's share of the batch's set-up (its prologue and the shared track).
+    pub(crate) fn add_setup(&mut self, d: Duration) {
+        self.timing.setup += d;
+    }
+
+    /// Adds the case's share of a batched track solve.
+    pub(crate) fn add_solve_time(&mut self, d: Duration) {
+        self.timing.solve += d;
+    }
+
+    /// Wheel positions along the track at step n.
+    fn positions(&self, n: usize) -> [f64; 8] {
+        std::array::from_fn(|k| self.plan.centre_at(n) + self.offsets[k / 2])
+    }
+
+    /// The irregularity (vertical, lateral, lateral slope) under a wheel at `x` on `side`,
+    /// ramped in over the lead-in.
+    fn irr_at(&self, x: f64, travelled: f64, side: Side) -> [f64; 3] {
+        let Some(irr) = &self.irregularity else {
             return [0.0; 3];
         };
-        let ramp = if opts.lead_in <= 0.0 || travelled >= opts.lead_in {
+        let lead_in = self.opts.lead_in;
+        let ramp = if lead_in <= 0.0 || travelled >= lead_in {
             1.0
         } else {
-            0.5 * (1.0 - (std::f64::consts::PI * travelled / opts.lead_in).cos())
+            0.5 * (1.0 - (std::f64::consts::PI * travelled / lead_in).cos())
         };
         let s = x + irr.origin_m;
         let v = irr.at(s);
-        let h = 0.5 * irr_step;
+        let h = 0.5 * self.irr_step;
         let (vp, vm) = (irr.at(s + h), irr.at(s - h));
         let (iv, il) = match side {
             Side::Left => (0, 2),
@@ -378,115 +628,225 @@ pub fn simulate_with(
             ramp * v[il],
             ramp * (vp[il] - vm[il]) / (2.0 * h),
         ]
-    };
+    }
 
-    // Contact geometry: wheel k on the rail of its side.
-    let lateral = |k: usize| tread.contact_lateral(side_of(k), seat_offset);
-    let t_rows: [SMatrix<f64, 3, 6>; 8] =
-        std::array::from_fn(|k| veh.wheelsets[k / 2].contact_row(lateral(k)));
-    let first = |k: usize| veh.wheelsets[k / 2].first_dof;
-    // Wheel positions along the track at step n.
-    let positions =
-        |n: usize| -> [f64; 8] { std::array::from_fn(|k| plan.centre_at(n) + offsets[k / 2]) };
+    /// The track's work vector: the loaded right-hand side before a solve, its solution
+    /// after.
+    pub(crate) fn work_mut(&mut self) -> &mut [f64] {
+        &mut self.trk.work
+    }
 
-    // Static equilibrium.
-    let points0: [RailPoint; 8] = {
-        let x = positions(0);
-        std::array::from_fn(|k| geo.point(side_of(k), win.relative(x[k])))
-    };
-    let stat = static_equilibrium(&model, &veh, &law, &tread, &points0, &t_rows, &first)?;
-
-    // Steppers: the track's operators (factor once per case) and its state.
-    let coef = Coefficients::new(opts.scheme, dt);
-    let factor =
-        EffectiveFactor::new(&model, coef).map_err(|e| TimeError::Singular(e.to_string()))?;
-    let flex = LocalFlexibility::new(&model, &geo, &factor);
-    let factor_nonzeros = factor.factor_nonzeros();
-    let system = TrackSystem::new(&model, factor);
-    let mut trk = system.state(coef, &stat.x_track);
-    let mut vst = VehicleStepper::new(&veh, coef, &stat.x_vehicle);
-    // G_V Tᵀ of each wheel: the vehicle's response to a unit contact force.
-    let gt: [SMatrix<f64, N_DOF, 3>; 8] = std::array::from_fn(|k| {
-        let mut m = SMatrix::<f64, N_DOF, 3>::zeros();
-        let tt = t_rows[k].transpose();
-        for c in 0..3 {
-            for r in 0..N_DOF {
-                let mut s = 0.0;
-                for j in 0..6 {
-                    s += vst.g[(r, first(k) + j)] * tt[(j, c)];
-                }
-                m[(r, c)] = s;
+    /// Starts the next step up to its first track solve: moves the window, forms the
+    /// history parts and the contact prediction, and loads the track right-hand side.
+    /// Returns false when the run is complete (no step left).
+    pub(crate) fn begin_step(&mut self) -> Result<bool, TimeError> {
+        if self.step >= self.plan.steps {
+            return Ok(false);
+        }
+        self.step += 1;
+        let step = self.step;
+        let system = &self.shared.system;
+        let (geo, flex) = (&self.shared.geo, &self.shared.flex);
+        let t = step as f64 * self.plan.dt;
+        let tb = Instant::now();
+        // (1) The window follows the vehicle.
+        while self.win.due(self.plan.centre_at(step)) {
+            let leaving = self.win.first;
+            self.win.map.apply_history(&mut self.trk.hist);
+            self.win.advance();
+            self.env.shift(
+                leaving,
+                self.win.first + self.plan.sleepers as i64 - 1,
+                step,
+            );
+        }
+        // (2) Contact points (window-relative), irregularity (absolute), history parts.
+        self.xs = self.positions(step);
+        let travelled = self.plan.speed * t;
+        let (xs, win) = (self.xs, &self.win);
+        self.points = std::array::from_fn(|k| geo.point(side_of(k), win.relative(xs[k])));
+        self.irr = std::array::from_fn(|k| self.irr_at(xs[k], travelled, side_of(k)));
+        system.prepare(&mut self.trk);
+        self.vst.prepare(&self.veh);
+        for k in 0..8 {
+            self.vh_rail[k] = self.trk.history_velocity(&self.points[k]);
+        }
+        self.timing.bookkeeping += tb.elapsed();
+        let tc = Instant::now();
+        // Flexibilities between the wheels of each bogie (wheels 0–3 and 4–7).
+        for i in 0..8 {
+            for j in 0..8 {
+                self.a_blocks[i][j] = if i / 4 == j / 4 {
+                    flex.between(&self.points[i], &self.points[j])
+                } else {
+                    SMatrix::zeros()
+                };
             }
         }
-        m
-    });
-
-    // Outputs.
-    let p0 = veh.static_wheel_load();
-    let analysis_start = plan.analysis_start;
-    let mut pipeline = OutputPipeline::new(
-        steps,
-        dt,
-        opts.lowpass,
-        analysis_start,
-        opts.psd_segment_steps(),
-    );
-    let mut sections = Sections::new(opts.section_length, c0, speed * dt, steps, analysis_start);
-    let rows = (plan.distance / plan.spacing).ceil() as usize + plan.sleepers + 2;
-    let passage = envelope::Passage {
-        c0,
-        step_m: speed * dt,
-        half: plan.passage_half,
-    };
-    let mut env = Envelope::new(
-        &model,
-        win.first,
-        dt,
-        opts.lowpass,
-        analysis_start,
-        passage,
-        rows,
-    );
-    let mut raw = vec![0.0; signals::signals().len()];
-    let mut forces = [[0.0f64; 3]; 8];
-    for k in 0..8 {
-        forces[k] = [0.0, 0.0, -stat.loads[k]];
+        // Predictor: linear extrapolation of the forces.
+        for k in 0..8 {
+            for c in 0..3 {
+                self.f_base[k][c] = 2.0 * self.forces[k][c] - self.f_prev[k][c];
+            }
+        }
+        self.solves = 0;
+        self.f_try = self.f_base;
+        // The exact (or, from the windowed columns, estimated) head displacements at the
+        // contacts for the forces `f_base`; with an estimate the first solve already uses
+        // forces that satisfy the contact law.
+        self.have_base = true;
+        for k in 0..8 {
+            match flex.free_head(&self.points[k], &self.trk.rhs_hist) {
+                Some(d) => self.d_base[k] = d,
+                None => self.have_base = false,
+            }
+        }
+        if self.have_base {
+            self.f_base = [[0.0; 3]; 8];
+        }
+        self.timing.contact += tc.elapsed();
+        self.load();
+        Ok(true)
     }
-    // Records step n: the probe chain, the wheels, the car body; the envelope.
-    #[allow(clippy::too_many_arguments)]
-    fn record(
-        n: usize,
-        raw: &mut [f64],
-        model: &TrackModel,
-        plan: &RunPlan,
-        win: &TrackWindow,
-        env: &mut Envelope,
-        x: &[f64],
-        a: &[f64],
-        car: (f64, f64),
-        wheel_x: &[f64; 8],
-        forces: &[[f64; 3]; 8],
-        iters: usize,
-        p0: f64,
-    ) {
+
+    /// (3) The contact forces to try next (Newton on the contact law around the last
+    /// solve, or its estimate), loaded into the track right-hand side.
+    fn load(&mut self) {
+        let tc = Instant::now();
+        if self.have_base {
+            let mut jac = std::mem::replace(&mut self.jacobian, Jacobian { lu: None, age: 0 });
+            let eval = |f: &[[f64; 3]; 8]| -> [[f64; 3]; 8] { self.law_forces(f) };
+            let f = newton(&eval, self.f_try, self.opts.tolerance, &mut jac);
+            self.f_try = f;
+            self.jacobian = jac;
+        }
+        let f_try = self.f_try;
+        let points = self.points;
+        self.shared.system.load(
+            &mut self.trk,
+            (0..8).map(|k| {
+                let f = f_try[k];
+                (points[k], [-f[0], -f[1], -f[2]])
+            }),
+        );
+        self.timing.contact += tc.elapsed();
+    }
+
+    /// Φ(F) at this step's state ([`law_forces`]).
+    fn law_forces(&self, f: &[[f64; 3]; 8]) -> [[f64; 3]; 8] {
+        law_forces(
+            f,
+            &self.f_base,
+            &self.d_base,
+            &self.vh_rail,
+            &self.a_blocks,
+            &self.gt,
+            &self.t_rows,
+            &self.vst,
+            &self.veh,
+            &self.law,
+            &self.tread,
+            &self.irr,
+            self.plan.speed,
+            self.shared.coef.gamma,
+        )
+    }
+
+    /// After the track solve of the loaded right-hand side: checks the contact law with
+    /// the exact state. True when the step's forces are found; false when another solve
+    /// is needed (already loaded).
+    ///
+    /// # Errors
+    /// [`TimeError::NotConverged`] after `time.max_iterations` solves.
+    pub(crate) fn after_solve(&mut self) -> Result<bool, TimeError> {
+        self.solves += 1;
+        let tc = Instant::now();
+        for k in 0..8 {
+            self.d_base[k] = self.points[k].eval(&self.trk.work);
+        }
+        self.f_base = self.f_try;
+        self.have_base = true;
+        let phi = self.law_forces(&self.f_try);
+        let residual = max_diff(&self.f_try, &phi);
+        self.timing.contact += tc.elapsed();
+        if residual <= self.opts.tolerance {
+            return Ok(true);
+        }
+        if self.solves >= self.opts.max_iterations {
+            return Err(TimeError::NotConverged {
+                step: self.step,
+                time_s: self.step as f64 * self.plan.dt,
+                residual,
+                iterations: self.solves,
+            });
+        }
+        self.load();
+        Ok(false)
+    }
+
+    /// (4) Accepts the step and records it.
+    ///
+    /// # Errors
+    /// Divergence, a failing observer.
+    pub(crate) fn end_step(&mut self) -> Result<(), TimeError> {
+        let step = self.step;
+        let t = step as f64 * self.plan.dt;
+        let tb = Instant::now();
+        self.solves_total += self.solves;
+        self.max_solves = self.max_solves.max(self.solves);
+        self.f_prev = self.forces;
+        self.forces = self.f_try;
+        // The vehicle with the accepted forces.
+        let mut xv = self.vst.free;
+        for k in 0..8 {
+            xv += self.gt[k] * SVector::<f64, 3>::from(self.forces[k]);
+        }
+        self.trk.accept();
+        self.vst.accept(&xv);
+        if self.opts.inject_divergence_at == Some(step) {
+            self.trk.hist.x[0] = f64::NAN;
+        }
+        if !self.trk.hist.x.iter().all(|v| v.is_finite()) || !xv.iter().all(|v| v.is_finite()) {
+            return Err(TimeError::Diverged { step, time_s: t });
+        }
+        self.timing.bookkeeping += tb.elapsed();
+        let to = Instant::now();
+        self.record(step);
+        self.push_outputs(step, t)?;
+        if step.is_multiple_of(PROGRESS_STEPS) {
+            self.observer
+                .progress(self.plan.speed * t, self.plan.distance);
+        }
+        self.timing.outputs += to.elapsed();
+        Ok(())
+    }
+
+    /// Step `n`'s record: the probe chain, the wheels, the car body; the envelope.
+    fn record(&mut self, n: usize) {
+        let model = &self.shared.model;
+        let plan = &self.plan;
+        let (x, a) = (&self.trk.hist.x, &self.trk.hist.a);
+        let raw = &mut self.raw;
         // The probe recorded now, if it is in the track model (at rest before it enters,
         // dropped after it leaves: 0).
         let probe = plan.probe_x(plan.probe_index(plan.centre_at(n)));
         let j = (probe / plan.spacing).round() as i64;
-        let v = win
+        let v = self
+            .win
             .index_of(j)
-            .map_or([0.0; 28], |i| env.points().values(model, i, x, a));
+            .map_or([0.0; 28], |i| self.env.points().values(model, i, x, a));
         // Left rail over the sleeper, left rail at the mid-span after it, centroid, left seat.
         for (g, p) in [0usize, 2, 4, 5].into_iter().enumerate() {
             for q in 0..4 {
                 raw[idx::RAIL + 4 * g + q] = v[4 * p + q];
             }
         }
+        let p0 = self.p0;
         let mut p = [0.0; 8];
         let mut q = [0.0; 8];
         for k in 0..8 {
-            p[k] = -forces[k][2];
-            q[k] = forces[k][1];
+            p[k] = -self.forces[k][2];
+            q[k] = self.forces[k][1];
             let o = idx::WHEEL + 4 * k;
             raw[o] = p[k];
             raw[o + 1] = q[k];
@@ -497,222 +857,59 @@ pub fn simulate_with(
             };
             raw[o + 3] = (p0 - p[k]) / p0;
         }
-        raw[idx::ITERATIONS] = iters as f64;
-        raw[idx::CAR] = car.0;
-        raw[idx::CAR + 1] = car.1;
-        env.update(model, win.first, n, x, a, wheel_x, &p, &q);
+        raw[idx::ITERATIONS] = self.solves as f64;
+        raw[idx::CAR] = self.vst.hist.a[2];
+        raw[idx::CAR + 1] = self.vst.hist.a[1];
+        self.env
+            .update(model, self.win.first, n, x, a, &self.xs, &p, &q);
     }
-    let mut sinks_obs = ToObserver(observer);
-    macro_rules! push_outputs {
-        ($n:expr, $t:expr) => {{
-            let mut sinks: [&mut dyn RecordSink; 2] = [&mut sections, &mut sinks_obs];
-            pipeline
-                .push($n, $t, &raw, &mut sinks)
-                .map_err(TimeError::Observer)?;
-        }};
-    }
-    let t_out = Instant::now();
-    record(
-        0,
-        &mut raw,
-        &model,
-        &plan,
-        &win,
-        &mut env,
-        &trk.hist.x,
-        &trk.hist.a,
-        (vst.hist.a[2], vst.hist.a[1]),
-        &positions(0),
-        &forces,
-        0,
-        p0,
-    );
-    push_outputs!(0, 0.0);
 
-    let mut timing = Timing {
-        setup: t_setup.elapsed(),
-        ..Default::default()
-    };
-    timing.outputs += t_out.elapsed();
-    // Work storage for the step loop.
-    let mut f_prev = forces;
-    let mut f_base = [[0.0f64; 3]; 8];
-    let mut d_base = [[0.0f64; 3]; 8];
-    let mut vh_rail = [[0.0f64; 3]; 8];
-    let mut a_blocks = [[SMatrix::<f64, 3, 3>::zeros(); 8]; 8];
-    let mut jacobian = Jacobian { lu: None, age: 0 };
-    let mut solves_total = 0;
-    let mut max_solves = 0;
-    let gamma = coef.gamma;
-    for step in 1..=steps {
-        let t = step as f64 * dt;
-        let tb = Instant::now();
-        // (1) The window follows the vehicle.
-        while win.due(plan.centre_at(step)) {
-            let leaving = win.first;
-            win.map.apply_history(&mut trk.hist);
-            win.advance();
-            env.shift(leaving, win.first + plan.sleepers as i64 - 1, step);
-        }
-        // (2) Contact points (window-relative), irregularity (absolute), history parts.
-        let xs = positions(step);
-        let travelled = speed * t;
-        let points: [RailPoint; 8] =
-            std::array::from_fn(|k| geo.point(side_of(k), win.relative(xs[k])));
-        let irr: [[f64; 3]; 8] = std::array::from_fn(|k| irr_at(xs[k], travelled, side_of(k)));
-        system.prepare(&mut trk);
-        vst.prepare(&veh);
-        for k in 0..8 {
-            vh_rail[k] = trk.history_velocity(&points[k]);
-        }
-        timing.bookkeeping += tb.elapsed();
-        let tc = Instant::now();
-        // Flexibilities between the wheels of each bogie (wheels 0–3 and 4–7).
-        for i in 0..8 {
-            for j in 0..8 {
-                a_blocks[i][j] = if i / 4 == j / 4 {
-                    flex.between(&points[i], &points[j])
-                } else {
-                    SMatrix::zeros()
-                };
-            }
-        }
-        // Predictor: linear extrapolation of the forces.
-        for k in 0..8 {
-            for c in 0..3 {
-                f_base[k][c] = 2.0 * forces[k][c] - f_prev[k][c];
-            }
-        }
-        let mut solves = 0;
-        let mut f_try = f_base;
-        // The exact (or, from the windowed columns, estimated) head displacements at the
-        // contacts for the forces `f_base`; with an estimate the first solve already uses
-        // forces that satisfy the contact law.
-        let mut have_base = true;
-        for k in 0..8 {
-            match flex.free_head(&points[k], &trk.rhs_hist) {
-                Some(d) => d_base[k] = d,
-                None => have_base = false,
-            }
-        }
-        if have_base {
-            f_base = [[0.0; 3]; 8];
-        }
-        timing.contact += tc.elapsed();
-        // (3) The contact iteration around the track solve.
-        loop {
-            let tc = Instant::now();
-            if have_base {
-                let eval = |f: &[[f64; 3]; 8]| -> [[f64; 3]; 8] {
-                    law_forces(
-                        f, &f_base, &d_base, &vh_rail, &a_blocks, &gt, &t_rows, &vst, &veh, &law,
-                        &tread, &irr, speed, gamma,
-                    )
-                };
-                f_try = newton(&eval, f_try, opts.tolerance, &mut jacobian);
-            }
-            timing.contact += tc.elapsed();
-            let ts = Instant::now();
-            system.solve(
-                &mut trk,
-                (0..8).map(|k| {
-                    let f = f_try[k];
-                    (points[k], [-f[0], -f[1], -f[2]])
-                }),
-            );
-            solves += 1;
-            timing.solve += ts.elapsed();
-            let tc = Instant::now();
-            for k in 0..8 {
-                d_base[k] = points[k].eval(&trk.work);
-            }
-            f_base = f_try;
-            have_base = true;
-            let phi = law_forces(
-                &f_try, &f_base, &d_base, &vh_rail, &a_blocks, &gt, &t_rows, &vst, &veh, &law,
-                &tread, &irr, speed, gamma,
-            );
-            let residual = max_diff(&f_try, &phi);
-            timing.contact += tc.elapsed();
-            if residual <= opts.tolerance {
-                break;
-            }
-            if solves >= opts.max_iterations {
-                return Err(TimeError::NotConverged {
-                    step,
-                    time_s: t,
-                    residual,
-                    iterations: solves,
-                });
-            }
-        }
-        // (4) Accept.
-        let tb = Instant::now();
-        solves_total += solves;
-        max_solves = max_solves.max(solves);
-        f_prev = forces;
-        forces = f_try;
-        // The vehicle with the accepted forces.
-        let mut xv = vst.free;
-        for k in 0..8 {
-            xv += gt[k] * SVector::<f64, 3>::from(forces[k]);
-        }
-        trk.accept();
-        vst.accept(&xv);
-        if !trk.hist.x.iter().all(|v| v.is_finite()) || !xv.iter().all(|v| v.is_finite()) {
-            return Err(TimeError::Diverged { step, time_s: t });
-        }
-        timing.bookkeeping += tb.elapsed();
+    /// Pushes the current record through the pipeline to the sections and the observer.
+    fn push_outputs(&mut self, n: usize, t: f64) -> Result<(), TimeError> {
+        let mut obs = ToObserver(&mut *self.observer);
+        let mut sinks: [&mut dyn RecordSink; 2] = [&mut self.sections, &mut obs];
+        self.pipeline
+            .push(n, t, &self.raw, &mut sinks)
+            .map_err(TimeError::Observer)
+    }
+
+    /// Flushes the outputs and returns the result.
+    ///
+    /// # Errors
+    /// A failing observer.
+    pub(crate) fn finish(mut self) -> Result<TimeResult, TimeError> {
         let to = Instant::now();
-        record(
-            step,
-            &mut raw,
-            &model,
-            &plan,
-            &win,
-            &mut env,
-            &trk.hist.x,
-            &trk.hist.a,
-            (vst.hist.a[2], vst.hist.a[1]),
-            &xs,
-            &forces,
-            solves,
-            p0,
-        );
-        push_outputs!(step, t);
-        if step % PROGRESS_STEPS == 0 {
-            sinks_obs.0.progress(travelled, plan.distance);
+        {
+            let mut obs = ToObserver(&mut *self.observer);
+            let mut sinks: [&mut dyn RecordSink; 2] = [&mut self.sections, &mut obs];
+            self.pipeline
+                .finish(&mut sinks)
+                .map_err(TimeError::Observer)?;
         }
-        timing.outputs += to.elapsed();
+        self.sections.finish();
+        self.env.finish();
+        let plan = &self.plan;
+        self.observer
+            .progress(plan.speed * plan.steps as f64 * plan.dt, plan.distance);
+        self.timing.outputs += to.elapsed();
+        Ok(TimeResult {
+            steps: plan.steps,
+            analysis_start: plan.analysis_start,
+            summary: self.pipeline.summary(),
+            envelope: std::mem::take(&mut self.env.rows),
+            sections: std::mem::take(&mut self.sections.rows),
+            solves: self.solves_total,
+            max_solves_per_step: self.max_solves,
+            shifts: self.win.shifts,
+            static_wheel_load: self.p0,
+            track_dofs: self.shared.model.ndof(),
+            factor_nonzeros: self.shared.factor_nonzeros,
+            timing: self.timing,
+            static_loads: self.stat_loads,
+            static_rail_deflection: self.stat_rail_z,
+            plan: self.plan.clone(),
+        })
     }
-    let to = Instant::now();
-    {
-        let mut sinks: [&mut dyn RecordSink; 2] = [&mut sections, &mut sinks_obs];
-        pipeline.finish(&mut sinks).map_err(TimeError::Observer)?;
-    }
-    sections.finish();
-    env.finish();
-    sinks_obs
-        .0
-        .progress(speed * steps as f64 * dt, plan.distance);
-    timing.outputs += to.elapsed();
-    Ok(TimeResult {
-        steps,
-        analysis_start,
-        summary: pipeline.summary(),
-        envelope: std::mem::take(&mut env.rows),
-        sections: std::mem::take(&mut sections.rows),
-        solves: solves_total,
-        max_solves_per_step: max_solves,
-        shifts: win.shifts,
-        static_wheel_load: p0,
-        track_dofs: model.ndof(),
-        factor_nonzeros,
-        timing,
-        static_loads: stat.loads,
-        static_rail_deflection: stat.rail_z,
-        plan,
-    })
 }
 
 /// The forces of the rails on the eight wheels (global axes, N).

@@ -234,6 +234,11 @@ pub struct TimeOptions {
     /// in code): the current directory. Not a manifest path, not part of the case id.
     #[serde(skip)]
     pub base_dir: Option<PathBuf>,
+    /// Fault injection for the tests of failure isolation: the track state is poisoned
+    /// (NaN) after this step, so the case fails as a diverging one does. Set only by
+    /// `BALLAST_FAIL_CASE=…:diverge`; not a manifest path, not part of the case id.
+    #[serde(skip)]
+    pub inject_divergence_at: Option<usize>,
 }
 
 impl Default for TimeOptions {
@@ -260,6 +265,7 @@ impl Default for TimeOptions {
             psd_segment: 0.1,
             section_length: DEFAULT_SECTION_LENGTH,
             base_dir: None,
+            inject_divergence_at: None,
         }
     }
 }
