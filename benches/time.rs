@@ -12,6 +12,14 @@
 //! (default rigid sleepers) over 200 m and 2 km on the window, wall time per simulated
 //! metre of each and their ratio.
 //!
+//! `cargo bench --bench time -- batch [KIND…]`: cases that share a track in lock step
+//! (issue 14). First the interleaved kernel alone: one forward/back substitution of 1, 2,
+//! 4 and 8 right-hand sides at once, µs per right-hand side (fastest of five batches).
+//! Then 8 seeds of the reference case on the default window, each alone and in lock step:
+//! one thread (8 cases one after the other; one batch of 8) and two threads (4 cases each;
+//! two batches of 4 side by side): wall time, CPU time per case, and the per-step split
+//! per case (solve, contact, bookkeeping with the history right-hand side, outputs).
+//!
 //! Any other argument filters the sleeper types (`rigid`, `beam`, `solid`). Prints
 //! Markdown tables; figures in docs/performance.md.
 
@@ -21,8 +29,9 @@ use ballast::model::track::TrackModel;
 use ballast::model::vehicle::VehicleParams;
 use ballast::solve::time::options::{DEFAULT_WINDOW, Scheme, TimeOptions, TrackMode};
 use ballast::solve::time::scheme::Coefficients;
+use ballast::solve::time::track::BatchBuffer;
 use ballast::solve::time::track::{EffectiveFactor, TrackSystem};
-use ballast::solve::time::{TimeInput, TimeResult, simulate};
+use ballast::solve::time::{NoObserver, Observer, TimeInput, TimeResult, simulate, simulate_batch};
 use std::time::Instant;
 
 /// The travel of the reference case, m: the run the former 140-sleeper finite track
@@ -149,6 +158,170 @@ fn linear_table(kind: SleeperKind) {
     println!("\nwall per metre, 2 km / 200 m: {:.3}", per_m[1] / per_m[0]);
 }
 
+/// The interleaved kernel alone on the default window of `kind`: µs per right-hand side
+/// for 1, 2, 4, 8 at once.
+fn kernel_row(kind: SleeperKind) {
+    let mut track = TrackParams::default();
+    track.layout.sleepers = DEFAULT_WINDOW;
+    track.sleeper.kind = kind;
+    let model = TrackModel::build(&track).unwrap();
+    let factor = EffectiveFactor::new(&model, Coefficients::new(Scheme::Houbolt, 1e-4)).unwrap();
+    let n = model.ndof();
+    let mut buf = BatchBuffer::default();
+    let mut cells = Vec::new();
+    for k in [1usize, 2, 4, 8] {
+        let mut cols: Vec<Vec<f64>> = (0..k)
+            .map(|c| (0..n).map(|i| ((i + c) as f64).sin()).collect())
+            .collect();
+        let best = (0..5)
+            .map(|_| {
+                let t = Instant::now();
+                for _ in 0..50 {
+                    let mut v: Vec<&mut [f64]> =
+                        cols.iter_mut().map(|c| c.as_mut_slice()).collect();
+                    factor.solve_columns(&mut v, &mut buf);
+                }
+                t.elapsed().as_secs_f64() / 50.0
+            })
+            .fold(f64::INFINITY, f64::min);
+        std::hint::black_box(&cols);
+        cells.push(best / k as f64 * 1e6);
+    }
+    println!(
+        "| {kind} | {n} | {} | {:.0} | {:.0} | {:.0} | {:.0} | {:.2} |",
+        factor.factor_nonzeros(),
+        cells[0],
+        cells[1],
+        cells[2],
+        cells[3],
+        cells[0] / cells[3]
+    );
+}
+
+/// CPU time of the calling thread, s.
+fn thread_cpu() -> f64 {
+    let t = nix::time::clock_gettime(nix::time::ClockId::CLOCK_THREAD_CPUTIME_ID)
+        .expect("the thread's CPU clock");
+    t.tv_sec() as f64 + t.tv_nsec() as f64 * 1e-9
+}
+
+/// Runs `seeds` of the reference case of `track` on `threads` threads, `per_thread` cases a
+/// thread, each alone (`batched` false) or as one batch a thread: (wall s, CPU s, results).
+fn seeds_run(
+    track: &TrackParams,
+    opts: &TimeOptions,
+    seeds: &[u64],
+    threads: usize,
+    batched: bool,
+) -> (f64, f64, Vec<TimeResult>) {
+    let vehicle = VehicleParams::default();
+    let contact = ContactParams::default();
+    let t = Instant::now();
+    let per = seeds.len().div_ceil(threads);
+    let out: Vec<(f64, Vec<TimeResult>)> = std::thread::scope(|s| {
+        let hs: Vec<_> = seeds
+            .chunks(per)
+            .map(|chunk| {
+                let (vehicle, contact) = (&vehicle, &contact);
+                s.spawn(move || {
+                    let c0 = thread_cpu();
+                    let inputs: Vec<TimeInput<'_>> = chunk
+                        .iter()
+                        .map(|&seed| TimeInput {
+                            track,
+                            vehicle,
+                            contact,
+                            options: opts,
+                            seed,
+                        })
+                        .collect();
+                    let rs: Vec<TimeResult> = if batched {
+                        let mut obs: Vec<NoObserver> = chunk.iter().map(|_| NoObserver).collect();
+                        let mut o: Vec<&mut dyn Observer> =
+                            obs.iter_mut().map(|o| o as &mut dyn Observer).collect();
+                        simulate_batch(&inputs, &mut o)
+                            .into_iter()
+                            .map(|r| r.unwrap())
+                            .collect()
+                    } else {
+                        inputs.iter().map(|i| simulate(i).unwrap()).collect()
+                    };
+                    (thread_cpu() - c0, rs)
+                })
+            })
+            .collect();
+        hs.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    let wall = t.elapsed().as_secs_f64();
+    let cpu = out.iter().map(|(c, _)| c).sum();
+    (wall, cpu, out.into_iter().flat_map(|(_, r)| r).collect())
+}
+
+fn batch_table(filter: &[String]) {
+    println!("Interleaved kernel, default window, µs per right-hand side:\n");
+    println!("| sleepers | DOF | L nonzeros | 1 | 2 | 4 | 8 | 1 / 8 |");
+    println!("|---|---|---|---|---|---|---|---|");
+    let kinds: Vec<SleeperKind> = SleeperKind::ALL
+        .into_iter()
+        .filter(|k| filter.is_empty() || filter.iter().any(|f| k.to_string().contains(f.as_str())))
+        .collect();
+    for &kind in &kinds {
+        kernel_row(kind);
+    }
+    let seeds: Vec<u64> = (1..=8).collect();
+    println!("\n8 seeds of the reference case on the default window (51.4 m):\n");
+    println!(
+        "| sleepers | threads | mode | wall (s) | CPU per case (s) | CPU ratio | solve (µs/step) | contact | bookkeeping | outputs |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|---|");
+    for &kind in &kinds {
+        let mut track = TrackParams::default();
+        track.sleeper.kind = kind;
+        let opts = TimeOptions {
+            log: false,
+            distance: REFERENCE_DISTANCE,
+            ..TimeOptions::default()
+        };
+        for threads in [1usize, 2] {
+            let mut alone_cpu = 0.0;
+            let mut maxima: Vec<Vec<u64>> = Vec::new();
+            for batched in [false, true] {
+                let (wall, cpu, rs) = seeds_run(&track, &opts, &seeds, threads, batched);
+                let per_case = cpu / seeds.len() as f64;
+                if !batched {
+                    alone_cpu = per_case;
+                }
+                let m: Vec<Vec<u64>> = rs
+                    .iter()
+                    .map(|r| r.summary.maxima.iter().map(|x| x.max.to_bits()).collect())
+                    .collect();
+                if batched {
+                    assert_eq!(m, maxima, "batched maxima differ from the cases alone");
+                } else {
+                    maxima = m;
+                }
+                let steps: f64 = rs.iter().map(|r| r.steps as f64).sum();
+                let us = |f: &dyn Fn(&TimeResult) -> std::time::Duration| {
+                    rs.iter().map(|r| f(r).as_secs_f64()).sum::<f64>() / steps * 1e6
+                };
+                println!(
+                    "| {kind} | {threads} | {} | {wall:.1} | {per_case:.2} | {:.2} | {:.0} | {:.0} | {:.0} | {:.0} |",
+                    if batched {
+                        format!("lock step, {} a batch", seeds.len() / threads)
+                    } else {
+                        "each alone".to_string()
+                    },
+                    alone_cpu / per_case,
+                    us(&|r| r.timing.solve),
+                    us(&|r| r.timing.contact),
+                    us(&|r| r.timing.bookkeeping),
+                    us(&|r| r.timing.outputs),
+                );
+            }
+        }
+    }
+}
+
 fn main() {
     faer::set_global_parallelism(faer::Par::Seq);
     // `cargo bench` passes `--bench`.
@@ -156,7 +329,9 @@ fn main() {
         .skip(1)
         .filter(|a| !a.starts_with("--"))
         .collect();
-    if args.first().map(String::as_str) == Some("linear") {
+    if args.first().map(String::as_str) == Some("batch") {
+        batch_table(&args[1..]);
+    } else if args.first().map(String::as_str) == Some("linear") {
         let kind = match args.get(1).map(String::as_str) {
             Some("beam") => SleeperKind::Beam,
             Some("solid") => SleeperKind::Solid,

@@ -45,6 +45,11 @@ pub struct RunArgs {
     /// run, reusing what it completed.
     #[arg(long)]
     pub wait: bool,
+    /// Most time cases that share a track (they differ only in irregularity, vehicle,
+    /// contact, speed or distance) run in lock step through one factorisation; 1 runs
+    /// every case on its own. Results are bit-identical either way.
+    #[arg(long, value_name = "B", default_value_t = crate::runner::DEFAULT_BATCH)]
+    pub batch: usize,
 }
 
 pub(super) fn load(manifest: Option<&Path>) -> Result<Study, CliError> {
@@ -140,6 +145,9 @@ pub fn run_run(a: RunArgs) -> Result<i32, CliError> {
     if a.jobs == Some(0) {
         return Err(CliError::Input("--jobs: expected at least 1".into()));
     }
+    if a.batch == 0 {
+        return Err(CliError::Input("--batch: expected at least 1".into()));
+    }
     let out = a
         .out
         .clone()
@@ -169,6 +177,7 @@ pub fn run_run(a: RunArgs) -> Result<i32, CliError> {
         quiet: a.quiet,
         shard: a.shard,
         wait: a.wait,
+        batch: a.batch,
     };
     match a.shard {
         None => eprintln!(

@@ -10,7 +10,7 @@ use crate::output::tables::{RECEPTANCE_UNITS, receptance_rows};
 use crate::output::time_tables;
 use crate::solve::receptance::sweep;
 use crate::solve::time::signals::Group;
-use crate::solve::time::{Observer, TimeInput, simulate_with};
+use crate::solve::time::{Observer, TimeInput, simulate_batch, simulate_with};
 use crate::study::LogGroup;
 use crate::study::{Case, StudyKind};
 use polars::prelude::DataFrame;
@@ -98,12 +98,17 @@ fn empty_receptance() -> DataFrame {
 }
 
 /// Fault injected into a case by `BALLAST_FAIL_CASE` (for the tests of failure
-/// isolation): a comma-separated list of `INDEX[:error|panic|nan]` or `ID[:…]`.
+/// isolation): a comma-separated list of `INDEX[:error|panic|nan|diverge]` or `ID[:…]`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Fault {
+pub enum Fault {
+    /// The case returns an error.
     Error,
+    /// The case panics.
     Panic,
+    /// The case's results are not finite.
     NonFinite,
+    /// A time case's state becomes non-finite half-way: it fails as a diverging case.
+    Diverge,
 }
 
 fn injected_fault(case: &Case) -> Option<Fault> {
@@ -113,6 +118,7 @@ fn injected_fault(case: &Case) -> Option<Fault> {
         let fault = match how {
             "panic" => Fault::Panic,
             "nan" => Fault::NonFinite,
+            "diverge" => Fault::Diverge,
             _ => Fault::Error,
         };
         (who == case.id || who == case.index.to_string()).then_some(fault)
@@ -147,33 +153,115 @@ pub fn execute(case: &Case, out: &Path, progress: Progress<'_>) -> Result<CaseOu
     if case.kind == StudyKind::Time {
         return execute_time(case, out, fault, progress);
     }
-    let model = TrackModel::build(&case.params)
-        .map_err(|errs| CaseError::Invalid(InvalidParam::describe_all(&errs)))?;
-    let opts = &case.receptance;
-    // All sweeps of the case share the track: one sweep call solves them together (one
-    // factorisation per frequency or expansion point for all of them).
-    let mut results: Vec<_> = sweep(
-        &model,
-        &opts.load_cases(),
-        &opts.frequencies,
-        &opts.sweep_options(),
+    let (mut outcomes, _) = execute_receptance_batch(&[case], fault);
+    outcomes.pop().expect("one member")
+}
+
+/// What decides a receptance case's sweep, beside its loads and reported points: the
+/// track, the frequencies and the solver settings. Cases with equal keys share one sweep
+/// ([`execute_receptance_batch`]).
+pub fn receptance_key(case: &Case) -> String {
+    let o = &case.receptance;
+    let freqs: Vec<u64> = o.frequencies.iter().map(|f| f.to_bits()).collect();
+    format!(
+        "{:?}|{freqs:?}|{:?}|{}",
+        case.params,
+        o.method,
+        o.tolerance.to_bits()
     )
-    .map_err(|e| CaseError::Solve(e.to_string()))?
-    .receptances
-    .into_iter()
-    .map(|r| r.at_points(&opts.points))
-    .collect();
-    if fault == Some(Fault::NonFinite) {
-        results[0].values[0][0].re = f64::NAN;
+}
+
+/// Computes the receptance cases `cases`, which share a track, frequencies and solver
+/// settings ([`receptance_key`]), with **one** sweep for the load cases of all of them: one
+/// factorisation per frequency (direct) or per expansion point (reduced) for the batch, a
+/// multi-column right-hand side for the loads. Returns each case's outcome and the
+/// sweep's statistics. `single_fault` is the fault of a lone case (from [`execute`]; a
+/// batch reads each member's own).
+pub fn execute_receptance_batch(
+    cases: &[&Case],
+    single_fault: Option<Fault>,
+) -> (
+    Vec<Result<CaseOutput, CaseError>>,
+    Option<crate::solve::receptance::SweepStats>,
+) {
+    let faults: Vec<Option<Fault>> = if cases.len() == 1 {
+        vec![single_fault]
+    } else {
+        cases.iter().map(|c| injected_fault(c)).collect()
+    };
+    let mut outs: Vec<Option<Result<CaseOutput, CaseError>>> =
+        (0..cases.len()).map(|_| None).collect();
+    let mut loads: Vec<crate::solve::receptance::LoadCase> = Vec::new();
+    for (i, c) in cases.iter().enumerate() {
+        if faults[i] == Some(Fault::Error) {
+            outs[i] = Some(Err(CaseError::Injected));
+            continue;
+        }
+        for l in c.receptance.load_cases() {
+            if !loads.contains(&l) {
+                loads.push(l);
+            }
+        }
     }
-    let labelled: Vec<(String, &_)> = results.iter().map(|r| (case.id.clone(), r)).collect();
-    let df = receptance_rows("case_id", &labelled).map_err(|e| match e {
-        crate::output::tables::TableError::NonFinite(m) => CaseError::NonFinite(m),
-        other => CaseError::Solve(other.to_string()),
-    })?;
-    Ok(CaseOutput {
-        tables: vec![("receptance", df, RECEPTANCE_UNITS)],
-    })
+    if loads.is_empty() {
+        return (outs.into_iter().map(|o| o.expect("failed")).collect(), None);
+    }
+    let first = &cases[outs
+        .iter()
+        .position(|o| o.is_none())
+        .expect("a member left")];
+    let swept = TrackModel::build(&first.params)
+        .map_err(|errs| CaseError::Invalid(InvalidParam::describe_all(&errs)))
+        .and_then(|model| {
+            let o = &first.receptance;
+            sweep(&model, &loads, &o.frequencies, &o.sweep_options())
+                .map_err(|e| CaseError::Solve(e.to_string()))
+        });
+    let (receptances, stats) = match swept {
+        Ok(s) => (s.receptances, Some(s.stats)),
+        Err(e) => {
+            let text = e.to_string();
+            let invalid = matches!(e, CaseError::Invalid(_));
+            for o in outs.iter_mut().filter(|o| o.is_none()) {
+                *o = Some(Err(if invalid {
+                    CaseError::Invalid(text.clone())
+                } else {
+                    CaseError::Solve(text.clone())
+                }));
+            }
+            return (outs.into_iter().map(|o| o.expect("set")).collect(), None);
+        }
+    };
+    for (i, case) in cases.iter().enumerate() {
+        if outs[i].is_some() {
+            continue;
+        }
+        let opts = &case.receptance;
+        let mut results: Vec<_> = opts
+            .load_cases()
+            .iter()
+            .map(|l| {
+                receptances
+                    .iter()
+                    .find(|r| r.load == *l)
+                    .expect("every load swept")
+                    .clone()
+                    .at_points(&opts.points)
+            })
+            .collect();
+        if faults[i] == Some(Fault::NonFinite) {
+            results[0].values[0][0].re = f64::NAN;
+        }
+        let labelled: Vec<(String, &_)> = results.iter().map(|r| (case.id.clone(), r)).collect();
+        let df = receptance_rows("case_id", &labelled).map_err(|e| match e {
+            crate::output::tables::TableError::NonFinite(m) => CaseError::NonFinite(m),
+            other => CaseError::Solve(other.to_string()),
+        });
+        outs[i] = Some(df.map(|df| CaseOutput {
+            tables: vec![("receptance", df, RECEPTANCE_UNITS)],
+        }));
+    }
+    (outs.into_iter().map(|o| o.expect("set")).collect(), stats)
 }
 
 /// The observer of a time case: the streamed MCAP log (if any) and the progress.
@@ -197,74 +285,76 @@ impl Observer for CaseObserver<'_> {
     }
 }
 
-fn execute_time(
-    case: &Case,
-    out: &Path,
-    fault: Option<Fault>,
-    progress: Progress<'_>,
-) -> Result<CaseOutput, CaseError> {
+/// The MCAP log of a time case, created (streamed while it runs) when the case logs.
+fn open_log(case: &Case, out: &Path) -> Result<Option<time_tables::StreamingLog>, CaseError> {
     let opts = &case.time;
-    let log = if opts.log {
-        let groups: Vec<Group> = opts
-            .log_groups
-            .iter()
-            .map(|g| match g {
-                LogGroup::Rail => Group::Rail,
-                LogGroup::Sleeper => Group::Sleeper,
-                LogGroup::Wheel => Group::Wheel,
-                LogGroup::CarBody => Group::CarBody,
-            })
-            .collect();
-        let mut meta = BTreeMap::new();
-        meta.insert("case_id".to_string(), case.id.clone());
-        meta.insert("case_index".to_string(), case.index.to_string());
-        for (path, v) in &case.varied {
-            meta.insert(path.clone(), v.to_string());
-        }
-        meta.insert("irregularity".into(), opts.irregularity.clone());
-        meta.insert(
-            "irregularity_seed".into(),
-            case.irregularity_seed().to_string(),
-        );
-        meta.insert("speed_kmh".into(), opts.speed.to_string());
-        meta.insert("dt_s".into(), opts.dt.to_string());
-        meta.insert("scheme".into(), opts.scheme.name().to_string());
-        meta.insert("sleeper_kind".into(), case.params.sleeper.kind.to_string());
-        meta.insert("track".into(), opts.track.name().to_string());
-        if let Ok(plan) = case.run_plan() {
-            meta.insert("track_sleepers".into(), plan.sleepers.to_string());
-            meta.insert("distance_m".into(), plan.distance.to_string());
-            meta.insert("probe_x0_m".into(), plan.probe_x0.to_string());
-            meta.insert("probe_spacing_m".into(), plan.probe_spacing.to_string());
-        }
-        Some(
-            time_tables::StreamingLog::create(
-                &log_path(out, &case.id),
-                &groups,
-                opts.log_decimation,
-                &meta,
-            )
-            .map_err(|e| CaseError::Solve(format!("writing the log: {e}")))?,
-        )
-    } else {
-        None
-    };
-    let mut observer = CaseObserver { log, progress };
-    let r = simulate_with(
-        &TimeInput {
-            track: &case.params,
-            vehicle: &case.vehicle,
-            contact: &case.contact,
-            options: opts,
-            seed: case.irregularity_seed(),
-        },
-        &mut observer,
+    if !opts.log {
+        return Ok(None);
+    }
+    let groups: Vec<Group> = opts
+        .log_groups
+        .iter()
+        .map(|g| match g {
+            LogGroup::Rail => Group::Rail,
+            LogGroup::Sleeper => Group::Sleeper,
+            LogGroup::Wheel => Group::Wheel,
+            LogGroup::CarBody => Group::CarBody,
+        })
+        .collect();
+    let mut meta = BTreeMap::new();
+    meta.insert("case_id".to_string(), case.id.clone());
+    meta.insert("case_index".to_string(), case.index.to_string());
+    for (path, v) in &case.varied {
+        meta.insert(path.clone(), v.to_string());
+    }
+    meta.insert("irregularity".into(), opts.irregularity.clone());
+    meta.insert(
+        "irregularity_seed".into(),
+        case.irregularity_seed().to_string(),
+    );
+    meta.insert("speed_kmh".into(), opts.speed.to_string());
+    meta.insert("dt_s".into(), opts.dt.to_string());
+    meta.insert("scheme".into(), opts.scheme.name().to_string());
+    meta.insert("sleeper_kind".into(), case.params.sleeper.kind.to_string());
+    meta.insert("track".into(), opts.track.name().to_string());
+    if let Ok(plan) = case.run_plan() {
+        meta.insert("track_sleepers".into(), plan.sleepers.to_string());
+        meta.insert("distance_m".into(), plan.distance.to_string());
+        meta.insert("probe_x0_m".into(), plan.probe_x0.to_string());
+        meta.insert("probe_spacing_m".into(), plan.probe_spacing.to_string());
+    }
+    time_tables::StreamingLog::create(
+        &log_path(out, &case.id),
+        &groups,
+        opts.log_decimation,
+        &meta,
     )
-    .map_err(|e| match e {
+    .map(Some)
+    .map_err(|e| CaseError::Solve(format!("writing the log: {e}")))
+}
+
+/// The time options of a case, with the divergence that `BALLAST_FAIL_CASE=…:diverge`
+/// injects (half-way through the run).
+fn time_options(case: &Case, fault: Option<Fault>) -> crate::solve::time::TimeOptions {
+    let mut opts = case.time.clone();
+    if fault == Some(Fault::Diverge) {
+        let steps = case.run_plan().map_or(2, |p| p.steps);
+        opts.inject_divergence_at = Some((steps / 2).max(1));
+    }
+    opts
+}
+
+/// A time case's tables from its result; closes its log.
+fn time_output(
+    case: &Case,
+    r: Result<crate::solve::time::TimeResult, crate::solve::time::TimeError>,
+    log: Option<time_tables::StreamingLog>,
+    fault: Option<Fault>,
+) -> Result<CaseOutput, CaseError> {
+    let mut r = r.map_err(|e| match e {
         crate::solve::time::TimeError::Invalid(m) => CaseError::Invalid(m),
         other => CaseError::Solve(other.to_string()),
     })?;
-    let mut r = r;
     if fault == Some(Fault::NonFinite) {
         r.summary.maxima[0].poison();
     }
@@ -278,7 +368,7 @@ fn execute_time(
     let psd = time_tables::psd_rows(&case.id, &r).map_err(non_finite)?;
     let envelope = time_tables::envelope_rows(&case.id, &r).map_err(non_finite)?;
     let sections = time_tables::section_rows(&case.id, &r).map_err(non_finite)?;
-    if let Some(log) = observer.log.take() {
+    if let Some(log) = log {
         log.finish()
             .map_err(|e| CaseError::Solve(format!("writing the log: {e}")))?;
     }
@@ -290,4 +380,148 @@ fn execute_time(
             ("sections", sections, time_tables::SECTIONS_UNITS),
         ],
     })
+}
+
+fn execute_time(
+    case: &Case,
+    out: &Path,
+    fault: Option<Fault>,
+    progress: Progress<'_>,
+) -> Result<CaseOutput, CaseError> {
+    let log = open_log(case, out)?;
+    let opts = time_options(case, fault);
+    let mut observer = CaseObserver { log, progress };
+    let r = simulate_with(
+        &TimeInput {
+            track: &case.params,
+            vehicle: &case.vehicle,
+            contact: &case.contact,
+            options: &opts,
+            seed: case.irregularity_seed(),
+        },
+        &mut observer,
+    );
+    time_output(case, r, observer.log.take(), fault)
+}
+
+/// One member's outcome in a batch: its output, or its error, or the message of its
+/// panic.
+pub type MemberOutcome = std::thread::Result<Result<CaseOutput, CaseError>>;
+
+/// Computes the batch `cases` (all of one kind, sharing a track: see
+/// [`super::batches`]): time cases in lock step ([`execute_time_batch`]), receptance cases
+/// with one sweep ([`execute_receptance_batch`]). Each case's outcome is its own.
+pub fn execute_batch(cases: &[&Case], out: &Path, progress: &[Progress<'_>]) -> Vec<MemberOutcome> {
+    use std::panic::{AssertUnwindSafe, catch_unwind};
+    if cases.first().is_some_and(|c| c.kind == StudyKind::Time) {
+        return execute_time_batch(cases, out, progress);
+    }
+    // Receptance: an injected panic is that member's; a panic of the sweep is everyone's.
+    let panics: Vec<bool> = cases
+        .iter()
+        .map(|c| injected_fault(c) == Some(Fault::Panic))
+        .collect();
+    let rest: Vec<&Case> = cases
+        .iter()
+        .zip(&panics)
+        .filter(|(_, p)| !**p)
+        .map(|(c, _)| *c)
+        .collect();
+    let swept = catch_unwind(AssertUnwindSafe(|| execute_receptance_batch(&rest, None).0));
+    let mut swept = match swept {
+        Ok(v) => v.into_iter().map(Ok).collect::<Vec<MemberOutcome>>(),
+        Err(p) => {
+            let text = super::panic_message(p.as_ref());
+            rest.iter()
+                .map(|_| Err(Box::new(text.clone()) as Box<dyn std::any::Any + Send>))
+                .collect()
+        }
+    }
+    .into_iter();
+    panics
+        .iter()
+        .map(|&p| {
+            if p {
+                Err(Box::new("panic injected by BALLAST_FAIL_CASE")
+                    as Box<dyn std::any::Any + Send>)
+            } else {
+                swept.next().expect("an outcome per member")
+            }
+        })
+        .collect()
+}
+
+/// Computes the time cases `cases`, which share a track ([`crate::solve::time::TrackKey`]),
+/// in lock step through one factor ([`simulate_batch`]); `progress[i]` reports case i's.
+/// Each case's outcome is its own: a fault injected into one (`BALLAST_FAIL_CASE`, any
+/// kind: an error, a panic, non-finite results, a divergence half-way), a failure of its
+/// solve or its log, leaves the others' results exactly as they are alone.
+fn execute_time_batch(
+    cases: &[&Case],
+    out: &Path,
+    progress: &[Progress<'_>],
+) -> Vec<MemberOutcome> {
+    use std::panic::{AssertUnwindSafe, catch_unwind};
+    let delay = std::env::var("BALLAST_CASE_DELAY_MS")
+        .ok()
+        .and_then(|v| v.parse::<u64>().ok());
+    let mut outcomes: Vec<Option<MemberOutcome>> = (0..cases.len()).map(|_| None).collect();
+    let faults: Vec<Option<Fault>> = cases.iter().map(|c| injected_fault(c)).collect();
+    // Members that start: their options, observers (logs) and inputs.
+    let mut starting: Vec<usize> = Vec::new();
+    let mut opts = Vec::new();
+    let mut observers: Vec<CaseObserver<'_>> = Vec::new();
+    for (i, case) in cases.iter().enumerate() {
+        let opened = catch_unwind(AssertUnwindSafe(|| {
+            match faults[i] {
+                Some(Fault::Error) => return Err(CaseError::Injected),
+                Some(Fault::Panic) => panic!("panic injected by BALLAST_FAIL_CASE"),
+                _ => {}
+            }
+            open_log(case, out)
+        }));
+        match opened {
+            Ok(Ok(log)) => {
+                starting.push(i);
+                opts.push(time_options(case, faults[i]));
+                observers.push(CaseObserver {
+                    log,
+                    progress: progress[i],
+                });
+            }
+            Ok(Err(e)) => outcomes[i] = Some(Ok(Err(e))),
+            Err(p) => outcomes[i] = Some(Err(p)),
+        }
+    }
+    if let Some(ms) = delay {
+        std::thread::sleep(std::time::Duration::from_millis(ms * starting.len() as u64));
+    }
+    let inputs: Vec<TimeInput<'_>> = starting
+        .iter()
+        .zip(&opts)
+        .map(|(&i, o)| TimeInput {
+            track: &cases[i].params,
+            vehicle: &cases[i].vehicle,
+            contact: &cases[i].contact,
+            options: o,
+            seed: cases[i].irregularity_seed(),
+        })
+        .collect();
+    let results = {
+        let mut obs: Vec<&mut dyn Observer> = observers
+            .iter_mut()
+            .map(|o| o as &mut dyn Observer)
+            .collect();
+        simulate_batch(&inputs, &mut obs)
+    };
+    for ((&i, r), mut o) in starting.iter().zip(results).zip(observers) {
+        let log = o.log.take();
+        outcomes[i] = Some(catch_unwind(AssertUnwindSafe(|| {
+            time_output(cases[i], r, log, faults[i])
+        })));
+    }
+    outcomes
+        .into_iter()
+        .map(|o| o.expect("an outcome per member"))
+        .collect()
 }

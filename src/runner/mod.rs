@@ -72,6 +72,79 @@ pub struct RunOptions {
     /// When another process holds the directory (or the shard): wait for it instead of
     /// failing with [`lock::LockError::Busy`].
     pub wait: bool,
+    /// Most time cases run in lock step through one factor ([`batches`]); 1 = every case
+    /// on its own.
+    pub batch: usize,
+}
+
+/// Default of `--batch`: the most time cases that share a track run in lock step. From the
+/// measurement in docs/performance.md ("Cases in lock step"): the interleaved solve's
+/// cost per case falls up to 8 columns (its widest pass) and a batch's memory grows with
+/// each member.
+pub const DEFAULT_BATCH: usize = 8;
+
+/// What the runner runs at once on one thread: one case, or a batch of time cases that
+/// share a track (indices into the study's case list, in case order).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Unit(pub Vec<usize>);
+
+/// Groups the cases `todo` (indices into `cases`) into [`Unit`]s: time cases whose track
+/// effective matrices are the same — decided from their resolved parameters
+/// ([`crate::solve::time::TrackKey`]: the track parameters with the track model's
+/// sleepers, the scheme, the time step), never from the matrices' bits — go into batches
+/// of at most `batch`, run in lock step; receptance cases with the same track, frequencies
+/// and solver settings ([`case::receptance_key`]) go into batches swept together (one
+/// factorisation per frequency or expansion point for all their loads); time cases whose
+/// run does not fit (they fail on their own) are single units.
+///
+/// A group of n cases is cut into ⌈n / size⌉ batches of nearly equal size, with
+/// `size = min(batch, ⌈n / threads⌉)`: so that a group smaller than `batch × threads` still
+/// gives every thread a batch rather than leaving threads idle. Units come in the order
+/// of their first case.
+pub fn batches(cases: &[Case], todo: &[usize], batch: usize, threads: usize) -> Vec<Unit> {
+    use crate::solve::time::TrackKey;
+    let batch = batch.max(1);
+    /// What must agree for cases to share a batch.
+    #[derive(PartialEq)]
+    enum Key {
+        Time(Box<TrackKey>),
+        Receptance(String),
+    }
+    let mut groups: Vec<(Option<Key>, Vec<usize>)> = Vec::new();
+    for &k in todo {
+        let c = &cases[k];
+        let key = if batch <= 1 {
+            None
+        } else if c.kind == crate::study::StudyKind::Time {
+            c.run_plan()
+                .ok()
+                .map(|plan| Key::Time(Box::new(TrackKey::of(&c.params, &c.time, &plan))))
+        } else {
+            Some(Key::Receptance(case::receptance_key(c)))
+        };
+        match key {
+            None => groups.push((None, vec![k])),
+            Some(key) => match groups.iter_mut().find(|(g, _)| g.as_ref() == Some(&key)) {
+                Some((_, members)) => members.push(k),
+                None => groups.push((Some(key), vec![k])),
+            },
+        }
+    }
+    let mut units = Vec::new();
+    for (_, members) in groups {
+        let n = members.len();
+        let size = batch.min(n.div_ceil(threads.max(1))).max(1);
+        let count = n.div_ceil(size);
+        // Nearly equal parts: the first `n % count` get one more.
+        let (base, extra) = (n / count, n % count);
+        let mut it = members.into_iter();
+        for b in 0..count {
+            let len = base + usize::from(b < extra);
+            units.push(Unit(it.by_ref().take(len).collect()));
+        }
+    }
+    units.sort_by_key(|u| u.0[0]);
+    units
 }
 
 /// Final state of a case in `cases.parquet`.
@@ -288,7 +361,7 @@ fn write_record(out: &Path, rec: &CaseRecord) -> Result<(), RunError> {
     write_json(&status_path(out, &rec.id), rec, &what)
 }
 
-fn panic_message(p: &(dyn std::any::Any + Send)) -> String {
+pub(crate) fn panic_message(p: &(dyn std::any::Any + Send)) -> String {
     if let Some(s) = p.downcast_ref::<&str>() {
         (*s).to_string()
     } else if let Some(s) = p.downcast_ref::<String>() {
@@ -390,6 +463,13 @@ fn run_case(
     rec
 }
 
+/// Seconds since the Unix epoch, now.
+fn unix_s() -> f64 {
+    SystemTime::now()
+        .duration_since(SystemTime::UNIX_EPOCH)
+        .map_or(0.0, |d| d.as_secs_f64())
+}
+
 /// Computes one case with failure isolation; writes its parts and its record.
 fn compute_case(
     out: &Path,
@@ -397,15 +477,56 @@ fn compute_case(
     progress: case::Progress<'_>,
 ) -> Result<CaseRecord, RunError> {
     let t0 = Instant::now();
-    let unix_s = || {
-        SystemTime::now()
-            .duration_since(SystemTime::UNIX_EPOCH)
-            .map_or(0.0, |d| d.as_secs_f64())
-    };
-    let start_unix_s = Some(unix_s());
+    let start_unix_s = unix_s();
     let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         execute(case, out, progress)
     }));
+    record_case(out, case, result, t0, start_unix_s)
+}
+
+/// Runs the batch `members` (time cases sharing a track) in lock step with failure
+/// isolation per case: writes every member's running marker, then its parts and its record,
+/// and removes the markers. The error is a file the run cannot write (a marker, a record),
+/// as for [`run_case`].
+fn run_batch(
+    out: &Path,
+    members: &[&Case],
+    shard: Option<Shard>,
+    progress: &[case::Progress<'_>],
+) -> Vec<Result<CaseRecord, RunError>> {
+    let mut started: Vec<usize> = Vec::new();
+    let mut recs: Vec<Option<Result<CaseRecord, RunError>>> =
+        (0..members.len()).map(|_| None).collect();
+    for (i, case) in members.iter().enumerate() {
+        match write_running(out, case, shard) {
+            Ok(()) => started.push(i),
+            Err(e) => recs[i] = Some(Err(e)),
+        }
+    }
+    let t0 = Instant::now();
+    let start_unix_s = unix_s();
+    let cases: Vec<&Case> = started.iter().map(|&i| members[i]).collect();
+    let progress: Vec<case::Progress<'_>> = started.iter().map(|&i| progress[i]).collect();
+    let outcomes = case::execute_batch(&cases, out, &progress);
+    for (&i, outcome) in started.iter().zip(outcomes) {
+        recs[i] = Some(record_case(out, members[i], outcome, t0, start_unix_s));
+        let _ = std::fs::remove_file(running_path(out, &members[i].id));
+    }
+    recs.into_iter()
+        .map(|r| r.expect("a record per member"))
+        .collect()
+}
+
+/// Writes a computed case's parts and its record. `t0` and `start_unix_s` are when it
+/// started (a batch's members share them: their wall time is the batch's).
+fn record_case(
+    out: &Path,
+    case: &Case,
+    result: case::MemberOutcome,
+    t0: Instant,
+    start_unix_s: f64,
+) -> Result<CaseRecord, RunError> {
+    let start_unix_s = Some(start_unix_s);
     let (status, error, tables) = match result {
         Ok(Ok(output)) => match write_case_output(out, case, output) {
             Ok(tables) => (Status::Ok, None, tables),
@@ -509,26 +630,59 @@ pub fn run_study(
     // as after SIGINT, but the run then ends with that error (exit code 1).
     let broken = AtomicBool::new(false);
     let results: Mutex<Vec<Outcome>> = Mutex::new(Vec::with_capacity(todo.len()));
+    // Time cases that share a track run in lock step (`--batch`); a unit is one case or
+    // one such batch, and each thread takes the next unit when it has finished its last.
+    let units = batches(cases, &todo, opts.batch, threads);
     pool.broadcast(|_| {
-        while let Some(&k) = todo.get(next.fetch_add(1, Ordering::SeqCst)) {
-            let outcome = if STOP.load(Ordering::SeqCst) || broken.load(Ordering::SeqCst) {
-                None
-            } else {
-                let case = &cases[k];
-                let token = reporter.start(case);
-                let rec = run_case(&opts.out, case, opts.shard, &|done, total| {
-                    reporter.progress(&token, done, total)
-                });
-                match &rec {
-                    Ok(r) => reporter.finish(token, case, r),
-                    Err(_) => broken.store(true, Ordering::SeqCst),
+        while let Some(unit) = units.get(next.fetch_add(1, Ordering::SeqCst)) {
+            if STOP.load(Ordering::SeqCst) || broken.load(Ordering::SeqCst) {
+                let mut r = results.lock().unwrap_or_else(|p| p.into_inner());
+                r.extend(unit.0.iter().map(|&k| (k, None)));
+                continue;
+            }
+            let outcomes: Vec<(usize, Option<Result<CaseRecord, RunError>>)> = match unit.0[..] {
+                [k] => {
+                    let case = &cases[k];
+                    let token = reporter.start(case);
+                    let rec = run_case(&opts.out, case, opts.shard, &|done, total| {
+                        reporter.progress(&token, done, total)
+                    });
+                    match &rec {
+                        Ok(r) => reporter.finish(token, case, r),
+                        Err(_) => broken.store(true, Ordering::SeqCst),
+                    }
+                    vec![(k, Some(rec))]
                 }
-                Some(rec)
+                ref ks => {
+                    let members: Vec<&Case> = ks.iter().map(|&k| &cases[k]).collect();
+                    let tokens: Vec<_> = members.iter().map(|c| reporter.start(c)).collect();
+                    let rep = &reporter;
+                    let fns: Vec<Box<dyn Fn(f64, f64) + Sync + '_>> = tokens
+                        .iter()
+                        .map(|t| {
+                            Box::new(move |done, total| rep.progress(t, done, total))
+                                as Box<dyn Fn(f64, f64) + Sync>
+                        })
+                        .collect();
+                    let progress: Vec<case::Progress<'_>> = fns.iter().map(|f| &**f).collect();
+                    let recs = run_batch(&opts.out, &members, opts.shard, &progress);
+                    drop(progress);
+                    drop(fns);
+                    let mut out = Vec::with_capacity(ks.len());
+                    for ((&k, rec), token) in ks.iter().zip(recs).zip(tokens) {
+                        match &rec {
+                            Ok(r) => reporter.finish(token, &cases[k], r),
+                            Err(_) => broken.store(true, Ordering::SeqCst),
+                        }
+                        out.push((k, Some(rec)));
+                    }
+                    out
+                }
             };
             results
                 .lock()
                 .unwrap_or_else(|p| p.into_inner())
-                .push((k, outcome));
+                .extend(outcomes);
         }
     });
     let mut results = results.into_inner().unwrap_or_else(|p| p.into_inner());
@@ -583,6 +737,7 @@ pub fn run_study(
     tables?;
     let provenance = serde_json::json!({
         "threads": threads,
+        "batch": opts.batch,
         "cases": selected.len(),
         "done": summary.done,
         "failed": summary.failed,
