@@ -19,6 +19,7 @@
 //! one thread (8 cases one after the other; one batch of 8) and two threads (4 cases each;
 //! two batches of 4 side by side): wall time, CPU time per case, and the per-step split
 //! per case (solve, contact, bookkeeping with the history right-hand side, outputs).
+//! `threads=1` measures one thread only.
 //!
 //! Any other argument filters the sleeper types (`rigid`, `beam`, `solid`). Prints
 //! Markdown tables; figures in docs/performance.md.
@@ -257,7 +258,15 @@ fn seeds_run(
     (wall, cpu, out.into_iter().flat_map(|(_, r)| r).collect())
 }
 
-fn batch_table(filter: &[String]) {
+fn batch_table(args: &[String]) {
+    // `threads=1` (or `threads=1,2`, the default) picks the thread counts.
+    let threads: Vec<usize> = args
+        .iter()
+        .find_map(|a| a.strip_prefix("threads="))
+        .map_or(vec![1, 2], |t| {
+            t.split(',').filter_map(|v| v.parse().ok()).collect()
+        });
+    let filter: Vec<String> = args.iter().filter(|a| !a.contains('=')).cloned().collect();
     println!("Interleaved kernel, default window, µs per right-hand side:\n");
     println!("| sleepers | DOF | L nonzeros | 1 | 2 | 4 | 8 | 1 / 8 |");
     println!("|---|---|---|---|---|---|---|---|");
@@ -282,7 +291,7 @@ fn batch_table(filter: &[String]) {
             distance: REFERENCE_DISTANCE,
             ..TimeOptions::default()
         };
-        for threads in [1usize, 2] {
+        for &threads in &threads {
             let mut alone_cpu = 0.0;
             let mut maxima: Vec<Vec<u64>> = Vec::new();
             for batched in [false, true] {

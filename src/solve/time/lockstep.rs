@@ -20,7 +20,9 @@
 //! bit-identical between `--batch 1` and any batch (tests/lockstep.rs).
 
 use super::scheme::Coefficients;
-use super::track::{BatchBuffer, EffectiveFactor, LocalFlexibility, RailGeometry, TrackSystem};
+use super::track::{
+    BatchBuffer, EffectiveFactor, HistoryBuffer, LocalFlexibility, RailGeometry, TrackSystem,
+};
 use super::{CaseRun, Observer, Prologue, TimeError, TimeInput, TimeResult, TrackKey, prologue};
 use crate::model::params::InvalidParam;
 use crate::model::track::TrackModel;
@@ -176,6 +178,7 @@ fn run_lock_step<'s>(
     results: &mut [Option<Result<TimeResult, TimeError>>],
 ) {
     let mut buf = BatchBuffer::default();
+    let mut hbuf = HistoryBuffer::default();
     // Members that need a track solve in this pass.
     let mut pending: Vec<usize> = Vec::with_capacity(runs.len());
     while !runs.is_empty() {
@@ -188,6 +191,71 @@ fn run_lock_step<'s>(
                 Ok(true) => pending.push(slot),
                 Ok(false) => finished.push(slot),
                 Err(e) => failed.push((slot, e)),
+            }
+        }
+        if !pending.is_empty() {
+            // The history right-hand sides: one interleaved pass over M and C.
+            let tb = Instant::now();
+            {
+                let mut states: Vec<&mut super::track::TrackState> = runs
+                    .iter_mut()
+                    .enumerate()
+                    .filter(|(s, _)| pending.contains(s))
+                    .map(|(_, (_, r))| r.track_mut())
+                    .collect();
+                shared.system.prepare_states(&mut states, &mut hbuf);
+            }
+            let share = tb.elapsed() / pending.len() as u32;
+            for &slot in &pending {
+                let r = &mut runs[slot].1;
+                r.add_bookkeeping_time(share);
+                r.predict();
+            }
+            // The free head displacements at the contacts, shared by the members whose
+            // wheels stand at the same points (e.g. seeds of one speed): each windowed
+            // K̂⁻¹ column is loaded once for all of them.
+            let tc = Instant::now();
+            let mut free: Vec<Option<[[f64; 3]; 8]>> = vec![None; pending.len()];
+            let mut done = vec![false; pending.len()];
+            let same = |a: &[super::track::RailPoint; 8], b: &[super::track::RailPoint; 8]| {
+                a.iter().zip(b).all(|(p, q)| {
+                    p.side == q.side && p.elem == q.elem && p.xi.to_bits() == q.xi.to_bits()
+                })
+            };
+            for g in 0..pending.len() {
+                if done[g] {
+                    continue;
+                }
+                let pts = *runs[pending[g]].1.points();
+                let group: Vec<usize> = (g..pending.len())
+                    .filter(|&h| !done[h] && same(&pts, runs[pending[h]].1.points()))
+                    .collect();
+                let rs: Vec<&[f64]> = group
+                    .iter()
+                    .map(|&h| runs[pending[h]].1.rhs_hist())
+                    .collect();
+                let mut d = vec![[[0.0f64; 3]; 8]; group.len()];
+                let mut col = vec![[0.0f64; 3]; group.len()];
+                let mut ok = true;
+                for (k, p) in pts.iter().enumerate() {
+                    if !shared.flex.free_heads(p, &rs, &mut col) {
+                        ok = false;
+                        break;
+                    }
+                    for (dm, c) in d.iter_mut().zip(&col) {
+                        dm[k] = *c;
+                    }
+                }
+                for (m, &h) in group.iter().enumerate() {
+                    done[h] = true;
+                    free[h] = ok.then_some(d[m]);
+                }
+            }
+            let share = tc.elapsed() / pending.len() as u32;
+            for (g, &slot) in pending.iter().enumerate() {
+                let r = &mut runs[slot].1;
+                r.add_contact_time(share);
+                r.start_iteration(free[g]);
             }
         }
         // Passes of solves until every member's contact check is met.

@@ -33,7 +33,13 @@
 //! track state into [`envelope::Envelope`]. Memory is bounded by the window and the
 //! filters, not by the run's length.
 //!
-//! **No allocation in the step loop**: every vector is allocated before it.
+//! **No allocation of state in the step loop**: every vector of a case is allocated before
+//! it (the lock-step driver keeps a few short per-step lists of its members).
+//!
+//! **Lock step.** A case is a [`CaseRun`] on a [`lockstep::SharedTrack`]; [`simulate_with`]
+//! runs a batch of one, [`lockstep::simulate_batch`] several cases that share a track, their
+//! history right-hand sides, free head displacements and track solves each in one
+//! interleaved pass per step, with the same bits as alone.
 
 // Numeric kernels over parallel arrays (wheels, DOFs, pattern entries): index loops read
 // more plainly than zipped iterators here.
@@ -636,17 +642,20 @@ impl<'a> CaseRun<'a> {
         &mut self.trk.work
     }
 
-    /// Starts the next step up to its first track solve: moves the window, forms the
-    /// history parts and the contact prediction, and loads the track right-hand side.
-    /// Returns false when the run is complete (no step left).
+    /// Starts the next step (phase A): moves the window, places the contact points and
+    /// looks up the irregularity. Returns false when the run is complete (no step left).
+    /// Then the caller forms the history right-hand side ([`TrackSystem::prepare_states`]
+    /// of [`Self::track_mut`], in lock step with the batch), calls [`Self::predict`], gives
+    /// the free head displacements to [`Self::start_iteration`], and solves.
+    ///
+    /// [`TrackSystem::prepare_states`]: track::TrackSystem::prepare_states
     pub(crate) fn begin_step(&mut self) -> Result<bool, TimeError> {
         if self.step >= self.plan.steps {
             return Ok(false);
         }
         self.step += 1;
         let step = self.step;
-        let system = &self.shared.system;
-        let (geo, flex) = (&self.shared.geo, &self.shared.flex);
+        let geo = &self.shared.geo;
         let t = step as f64 * self.plan.dt;
         let tb = Instant::now();
         // (1) The window follows the vehicle.
@@ -660,13 +669,47 @@ impl<'a> CaseRun<'a> {
                 step,
             );
         }
-        // (2) Contact points (window-relative), irregularity (absolute), history parts.
+        // (2) Contact points (window-relative), irregularity (absolute).
         self.xs = self.positions(step);
         let travelled = self.plan.speed * t;
         let (xs, win) = (self.xs, &self.win);
         self.points = std::array::from_fn(|k| geo.point(side_of(k), win.relative(xs[k])));
         self.irr = std::array::from_fn(|k| self.irr_at(xs[k], travelled, side_of(k)));
-        system.prepare(&mut self.trk);
+        self.timing.bookkeeping += tb.elapsed();
+        Ok(true)
+    }
+
+    /// The track state, for the batch's history right-hand side.
+    pub(crate) fn track_mut(&mut self) -> &mut track::TrackState {
+        &mut self.trk
+    }
+
+    /// The track's history right-hand side of this step (after the batch's
+    /// `prepare_states`).
+    pub(crate) fn rhs_hist(&self) -> &[f64] {
+        &self.trk.rhs_hist
+    }
+
+    /// This step's contact points.
+    pub(crate) fn points(&self) -> &[RailPoint; 8] {
+        &self.points
+    }
+
+    /// Adds the case's share of the batch's history right-hand side.
+    pub(crate) fn add_bookkeeping_time(&mut self, d: Duration) {
+        self.timing.bookkeeping += d;
+    }
+
+    /// Adds the case's share of the batch's free head displacements.
+    pub(crate) fn add_contact_time(&mut self, d: Duration) {
+        self.timing.contact += d;
+    }
+
+    /// Phase B, after the history right-hand side: the vehicle's history, the rails'
+    /// history velocities, the flexibilities between the wheels, the force predictor.
+    pub(crate) fn predict(&mut self) {
+        let flex = &self.shared.flex;
+        let tb = Instant::now();
         self.vst.prepare(&self.veh);
         for k in 0..8 {
             self.vh_rail[k] = self.trk.history_velocity(&self.points[k]);
@@ -691,22 +734,20 @@ impl<'a> CaseRun<'a> {
         }
         self.solves = 0;
         self.f_try = self.f_base;
-        // The exact (or, from the windowed columns, estimated) head displacements at the
-        // contacts for the forces `f_base`; with an estimate the first solve already uses
-        // forces that satisfy the contact law.
-        self.have_base = true;
-        for k in 0..8 {
-            match flex.free_head(&self.points[k], &self.trk.rhs_hist) {
-                Some(d) => self.d_base[k] = d,
-                None => self.have_base = false,
-            }
-        }
-        if self.have_base {
+        self.timing.contact += tc.elapsed();
+    }
+
+    /// Phase C: with the head displacements at the contacts that the history right-hand
+    /// side alone produces (`free`, from the windowed K̂⁻¹ columns, `None` where the window
+    /// does not fit), the first forces to try — with an estimate they already satisfy the
+    /// contact law — loaded into the track right-hand side.
+    pub(crate) fn start_iteration(&mut self, free: Option<[[f64; 3]; 8]>) {
+        self.have_base = free.is_some();
+        if let Some(d) = free {
+            self.d_base = d;
             self.f_base = [[0.0; 3]; 8];
         }
-        self.timing.contact += tc.elapsed();
         self.load();
-        Ok(true)
     }
 
     /// (3) The contact forces to try next (Newton on the contact law around the last

@@ -83,6 +83,14 @@ pub struct EffectiveFactor {
 /// are solved in passes of this many.
 pub const MAX_INTERLEAVE: usize = 8;
 
+/// The interleaved work arrays of [`TrackSystem::prepare_states`] (grown on first use).
+#[derive(Debug, Default)]
+pub struct HistoryBuffer {
+    a: Vec<f64>,
+    v: Vec<f64>,
+    y: Vec<f64>,
+}
+
 /// The interleaved work array of [`EffectiveFactor::solve_columns`], owned by whoever
 /// solves (grown on first use, then reused: no allocation in the step loop).
 #[derive(Debug, Default)]
@@ -514,6 +522,51 @@ impl LocalFlexibility {
         Some(u)
     }
 
+    /// [`Self::free_head`] at one point `p` for several right-hand sides `rs` at once
+    /// (cases in lock step whose wheel is at the same point): each table entry is loaded
+    /// once for all of them; every result bit-identical to its own `free_head`. Writes
+    /// `out[m]` for `rs[m]`; false (nothing written) where the window does not fit.
+    pub fn free_heads(&self, p: &RailPoint, rs: &[&[f64]], out: &mut [[f64; 3]]) -> bool {
+        let Some(w) = self.window.as_ref() else {
+            return false;
+        };
+        let bay = p.elem / self.per_bay;
+        if bay < WINDOW_BAYS || bay + WINDOW_BAYS + 2 > w.bays {
+            return false;
+        }
+        let k = p.elem % self.per_bay;
+        let start = w.lo + bay * w.stride - w.bay * w.stride;
+        let c0 = self.index(p.side, k, 0);
+        for (rs, out) in rs
+            .chunks(MAX_INTERLEAVE)
+            .zip(out.chunks_mut(MAX_INTERLEAVE))
+        {
+            let mut q = [[0.0f64; 12]; MAX_INTERLEAVE];
+            let q = &mut q[..rs.len()];
+            for i in 0..w.len {
+                let z: &[f64; 12] = (&w.cols[i * w.ncols + c0..i * w.ncols + c0 + 12])
+                    .try_into()
+                    .unwrap();
+                for (qm, r) in q.iter_mut().zip(rs) {
+                    let ri = r[start + i];
+                    for c in 0..12 {
+                        qm[c] += z[c] * ri;
+                    }
+                }
+            }
+            for (qm, o) in q.iter().zip(out.iter_mut()) {
+                let mut u = [0.0; 3];
+                for (i, &qi) in qm.iter().enumerate() {
+                    for (r_, ur) in u.iter_mut().enumerate() {
+                        *ur += p.row[(r_, i)] * qi;
+                    }
+                }
+                *o = u;
+            }
+        }
+        true
+    }
+
     /// Table row of (side, node offset in the reference bay, DOF).
     fn index(&self, side: Side, offset: usize, dof: usize) -> usize {
         (side.index() * (self.per_bay + 1) + offset) * 6 + dof
@@ -585,6 +638,34 @@ impl LowerCsc {
             col_ptr.push(row.len() as u32);
         }
         Self { col_ptr, row, val }
+    }
+
+    /// `y −= A x` for `K` interleaved vectors (entry i of vector c at `i·K + c`), with
+    /// [`Self::sub_mul`]'s operations in its order for each of them: the same bits.
+    fn sub_mul_k<const K: usize>(&self, x: &[f64], y: &mut [f64]) {
+        let n = self.col_ptr.len() - 1;
+        for j in 0..n {
+            let (a, b) = (self.col_ptr[j] as usize, self.col_ptr[j + 1] as usize);
+            let xj: [f64; K] = x[j * K..j * K + K].try_into().unwrap();
+            let mut acc = [0.0f64; K];
+            for p in a..b {
+                let i = self.row[p] as usize;
+                let v = self.val[p];
+                let yi: &mut [f64; K] = (&mut y[i * K..i * K + K]).try_into().unwrap();
+                for c in 0..K {
+                    yi[c] -= v * xj[c];
+                }
+                if i != j {
+                    let xi: &[f64; K] = (&x[i * K..i * K + K]).try_into().unwrap();
+                    for c in 0..K {
+                        acc[c] += v * xi[c];
+                    }
+                }
+            }
+            for c in 0..K {
+                y[j * K + c] -= acc[c];
+            }
+        }
     }
 
     /// `y −= A x` (A symmetric, from its lower triangle).
@@ -687,6 +768,55 @@ impl TrackSystem {
     /// array.
     pub fn solve_loaded(&self, works: &mut [&mut [f64]], buf: &mut BatchBuffer) {
         self.factor.solve_columns(works, buf);
+    }
+
+    /// [`Self::prepare`] for several states in lock step: each state's predictors, then one
+    /// interleaved pass over M and one over C for all of them (passes of up to
+    /// [`MAX_INTERLEAVE`]), so each stored entry is loaded once per pass; every state's
+    /// `rhs_hist` bit-identical to its own [`Self::prepare`].
+    pub fn prepare_states(&self, states: &mut [&mut TrackState], buf: &mut HistoryBuffer) {
+        for chunk in states.chunks_mut(MAX_INTERLEAVE) {
+            match chunk.len() {
+                1 => self.prepare_k::<1>(chunk, buf),
+                2 => self.prepare_k::<2>(chunk, buf),
+                3 => self.prepare_k::<3>(chunk, buf),
+                4 => self.prepare_k::<4>(chunk, buf),
+                5 => self.prepare_k::<5>(chunk, buf),
+                6 => self.prepare_k::<6>(chunk, buf),
+                7 => self.prepare_k::<7>(chunk, buf),
+                8 => self.prepare_k::<8>(chunk, buf),
+                _ => unreachable!("chunks of at most MAX_INTERLEAVE"),
+            }
+        }
+    }
+
+    fn prepare_k<const K: usize>(&self, states: &mut [&mut TrackState], buf: &mut HistoryBuffer) {
+        let n = states[0].work.len();
+        for b in [&mut buf.a, &mut buf.v, &mut buf.y] {
+            if b.len() < n * K {
+                b.resize(n * K, 0.0);
+            }
+        }
+        let (xa, xv, y) = (
+            &mut buf.a[..n * K],
+            &mut buf.v[..n * K],
+            &mut buf.y[..n * K],
+        );
+        for (c, st) in states.iter_mut().enumerate() {
+            st.hist.predictors(&mut st.a_h, &mut st.v_h);
+            for i in 0..n {
+                xa[i * K + c] = st.a_h[i];
+                xv[i * K + c] = st.v_h[i];
+            }
+        }
+        y.iter_mut().for_each(|v| *v = 0.0);
+        self.m.sub_mul_k::<K>(xa, y);
+        self.c.sub_mul_k::<K>(xv, y);
+        for (c, st) in states.iter_mut().enumerate() {
+            for i in 0..n {
+                st.rhs_hist[i] = y[i * K + c];
+            }
+        }
     }
 
     /// Stored entries of M and C that [`Self::prepare`] reads each step (their lower
