@@ -109,9 +109,11 @@ kind = "time"
 "time.irregularity" = "german-low"
 "time.log_decimation" = 5
 
+# Seeds outer, speeds inner: every batch holds both speeds, so members of different run
+# lengths (the faster ones finish first and leave) and at different wheel positions.
 [grid]
-"time.speed" = [200.0, 250.0]
 "time.seed" = [1, 2, 3, 4, 5, 6, 7, 8]
+"time.speed" = [200.0, 250.0]
 "#
     .to_string()
 }
