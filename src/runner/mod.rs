@@ -362,13 +362,7 @@ fn write_record(out: &Path, rec: &CaseRecord) -> Result<(), RunError> {
 }
 
 pub(crate) fn panic_message(p: &(dyn std::any::Any + Send)) -> String {
-    if let Some(s) = p.downcast_ref::<&str>() {
-        (*s).to_string()
-    } else if let Some(s) = p.downcast_ref::<String>() {
-        s.clone()
-    } else {
-        "panic".to_string()
-    }
+    crate::solve::time::lockstep::panic_text(p)
 }
 
 /// What `parts/running/<case-id>.json` holds while a case runs.

@@ -79,6 +79,25 @@ pub struct EffectiveFactor {
     perm_inv: Vec<u32>,
 }
 
+/// Calls `$f::<K>(chunk, buf)` with the chunk's length as the const `K` (1 …
+/// [`MAX_INTERLEAVE`]): the interleaved kernels are compiled per width, so that their
+/// inner loops over the batch are fixed-length (vectorised, no bounds checks).
+macro_rules! interleave {
+    ($($f:ident).+, $chunk:expr, $buf:expr) => {
+        match $chunk.len() {
+            1 => $($f).+::<1>($chunk, $buf),
+            2 => $($f).+::<2>($chunk, $buf),
+            3 => $($f).+::<3>($chunk, $buf),
+            4 => $($f).+::<4>($chunk, $buf),
+            5 => $($f).+::<5>($chunk, $buf),
+            6 => $($f).+::<6>($chunk, $buf),
+            7 => $($f).+::<7>($chunk, $buf),
+            8 => $($f).+::<8>($chunk, $buf),
+            _ => unreachable!("chunks of at most MAX_INTERLEAVE"),
+        }
+    };
+}
+
 /// Most right-hand sides [`EffectiveFactor::solve_columns`] interleaves in one pass; more
 /// are solved in passes of this many.
 pub const MAX_INTERLEAVE: usize = 8;
@@ -189,17 +208,7 @@ impl EffectiveFactor {
     /// column's result bit-identical to a solve of it alone.
     pub fn solve_columns(&self, cols: &mut [&mut [f64]], buf: &mut BatchBuffer) {
         for chunk in cols.chunks_mut(MAX_INTERLEAVE) {
-            match chunk.len() {
-                1 => self.interleaved::<1>(chunk, buf),
-                2 => self.interleaved::<2>(chunk, buf),
-                3 => self.interleaved::<3>(chunk, buf),
-                4 => self.interleaved::<4>(chunk, buf),
-                5 => self.interleaved::<5>(chunk, buf),
-                6 => self.interleaved::<6>(chunk, buf),
-                7 => self.interleaved::<7>(chunk, buf),
-                8 => self.interleaved::<8>(chunk, buf),
-                _ => unreachable!("chunks of at most MAX_INTERLEAVE"),
-            }
+            interleave!(self.interleaved, chunk, buf);
         }
     }
 
@@ -776,17 +785,7 @@ impl TrackSystem {
     /// `rhs_hist` bit-identical to its own [`Self::prepare`].
     pub fn prepare_states(&self, states: &mut [&mut TrackState], buf: &mut HistoryBuffer) {
         for chunk in states.chunks_mut(MAX_INTERLEAVE) {
-            match chunk.len() {
-                1 => self.prepare_k::<1>(chunk, buf),
-                2 => self.prepare_k::<2>(chunk, buf),
-                3 => self.prepare_k::<3>(chunk, buf),
-                4 => self.prepare_k::<4>(chunk, buf),
-                5 => self.prepare_k::<5>(chunk, buf),
-                6 => self.prepare_k::<6>(chunk, buf),
-                7 => self.prepare_k::<7>(chunk, buf),
-                8 => self.prepare_k::<8>(chunk, buf),
-                _ => unreachable!("chunks of at most MAX_INTERLEAVE"),
-            }
+            interleave!(self.prepare_k, chunk, buf);
         }
     }
 
