@@ -157,8 +157,12 @@ pub struct TimeOptions {
     /// travelling window"): with 80 the maxima and wheel–rail forces differ from those of
     /// a 186-sleeper finite track by less than 0.1 % (rigid sleepers, German low), and a
     /// moving load's deflection by 0.18 / 0.06 / < 0.1 % of the static one with 40 / 60 / 80.
-    /// The full sweep over W (`cargo run --release --example window`) has not been run yet,
-    /// so 80 is a measured sufficient value, not yet the shortest one.
+    /// The sweep over W (`cargo run --release --example window`: rigid sleepers, 4 rail
+    /// elements a bay, 2026-12-23; table in docs/model.md) puts the shortest window within
+    /// the issue's tolerances at 60 for the forces, the car body, the PSDs, the probe and
+    /// the envelope's displacements and low-pass accelerations; 80 meets them with more
+    /// margin. The envelope's raw (unfiltered) accelerations differ by 3.35 % at 80 and are
+    /// within 1 % only at 120. Beam and solid sleepers and the 16-element mesh are unswept.
     pub window: usize,
     /// Travel of the vehicle, m, ≥ 0; 0 (the default) means: from the track — over a
     /// measured profile the whole profile (the front wheelset ends `margin` before its last
