@@ -507,12 +507,27 @@ fn execute_time_batch(
             seed: cases[i].irregularity_seed(),
         })
         .collect();
-    let results = {
+    // A member's own panics are caught inside the batch; one in the passes the members
+    // share (a bug) fails all of them, and the run goes on.
+    let results = catch_unwind(AssertUnwindSafe(|| {
         let mut obs: Vec<&mut dyn Observer> = observers
             .iter_mut()
             .map(|o| o as &mut dyn Observer)
             .collect();
         simulate_batch(&inputs, &mut obs)
+    }));
+    let results = match results {
+        Ok(r) => r,
+        Err(p) => {
+            let text = super::panic_message(p.as_ref());
+            for &i in &starting {
+                outcomes[i] = Some(Err(Box::new(text.clone())));
+            }
+            return outcomes
+                .into_iter()
+                .map(|o| o.expect("an outcome per member"))
+                .collect();
+        }
     };
     for ((&i, r), mut o) in starting.iter().zip(results).zip(observers) {
         let log = o.log.take();
