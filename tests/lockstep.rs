@@ -327,7 +327,7 @@ fn receptance_cases_sharing_a_track_factorise_each_frequency_once() {
     let cases = study.case_list();
     assert_eq!(cases.len(), 4);
     let all: Vec<&_> = cases.iter().collect();
-    let (together, stats) = execute_receptance_batch(&all, None);
+    let (together, stats) = execute_receptance_batch(&all);
     let stats = stats.unwrap();
     assert_eq!(
         stats.factorisations, 5,
@@ -335,7 +335,7 @@ fn receptance_cases_sharing_a_track_factorise_each_frequency_once() {
     );
     let mut alone_factorisations = 0;
     for (k, c) in cases.iter().enumerate() {
-        let (mut one, s) = execute_receptance_batch(&[c], None);
+        let (mut one, s) = execute_receptance_batch(&[c]);
         alone_factorisations += s.unwrap().factorisations;
         let a = &one.pop().unwrap().unwrap().tables[0].1;
         let b = &together[k].as_ref().unwrap().tables[0].1;

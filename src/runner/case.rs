@@ -143,18 +143,23 @@ pub fn execute(case: &Case, out: &Path, progress: Progress<'_>) -> Result<CaseOu
         Some(Fault::Panic) => panic!("panic injected by BALLAST_FAIL_CASE"),
         _ => {}
     }
-    // Slows every case down, for the tests of interruption and resume.
+    delay_cases(1);
+    if case.kind == StudyKind::Time {
+        return execute_time(case, out, fault, progress);
+    }
+    let (mut outcomes, _) = execute_receptance_batch(&[case]);
+    outcomes.pop().expect("one member")
+}
+
+/// Sleeps `BALLAST_CASE_DELAY_MS` for each of `n` cases (slows cases down, for the tests
+/// of interruption and resume).
+fn delay_cases(n: usize) {
     if let Some(ms) = std::env::var("BALLAST_CASE_DELAY_MS")
         .ok()
         .and_then(|v| v.parse::<u64>().ok())
     {
-        std::thread::sleep(std::time::Duration::from_millis(ms));
+        std::thread::sleep(std::time::Duration::from_millis(ms * n as u64));
     }
-    if case.kind == StudyKind::Time {
-        return execute_time(case, out, fault, progress);
-    }
-    let (mut outcomes, _) = execute_receptance_batch(&[case], fault);
-    outcomes.pop().expect("one member")
 }
 
 /// What decides a receptance case's sweep, beside its loads and reported points: the
@@ -175,20 +180,15 @@ pub fn receptance_key(case: &Case) -> String {
 /// settings ([`receptance_key`]), with **one** sweep for the load cases of all of them: one
 /// factorisation per frequency (direct) or per expansion point (reduced) for the batch, a
 /// multi-column right-hand side for the loads. Returns each case's outcome and the
-/// sweep's statistics. `single_fault` is the fault of a lone case (from [`execute`]; a
-/// batch reads each member's own).
+/// sweep's statistics. Each member's injected fault (`BALLAST_FAIL_CASE`) is its own
+/// (a panic is injected by the callers, [`execute`] and [`execute_batch`]).
 pub fn execute_receptance_batch(
     cases: &[&Case],
-    single_fault: Option<Fault>,
 ) -> (
     Vec<Result<CaseOutput, CaseError>>,
     Option<crate::solve::receptance::SweepStats>,
 ) {
-    let faults: Vec<Option<Fault>> = if cases.len() == 1 {
-        vec![single_fault]
-    } else {
-        cases.iter().map(|c| injected_fault(c)).collect()
-    };
+    let faults: Vec<Option<Fault>> = cases.iter().map(|c| injected_fault(c)).collect();
     let mut outs: Vec<Option<Result<CaseOutput, CaseError>>> =
         (0..cases.len()).map(|_| None).collect();
     let mut loads: Vec<crate::solve::receptance::LoadCase> = Vec::new();
@@ -413,6 +413,7 @@ pub type MemberOutcome = std::thread::Result<Result<CaseOutput, CaseError>>;
 /// with one sweep ([`execute_receptance_batch`]). Each case's outcome is its own.
 pub fn execute_batch(cases: &[&Case], out: &Path, progress: &[Progress<'_>]) -> Vec<MemberOutcome> {
     use std::panic::{AssertUnwindSafe, catch_unwind};
+    delay_cases(cases.len());
     if cases.first().is_some_and(|c| c.kind == StudyKind::Time) {
         return execute_time_batch(cases, out, progress);
     }
@@ -427,7 +428,7 @@ pub fn execute_batch(cases: &[&Case], out: &Path, progress: &[Progress<'_>]) -> 
         .filter(|(_, p)| !**p)
         .map(|(c, _)| *c)
         .collect();
-    let swept = catch_unwind(AssertUnwindSafe(|| execute_receptance_batch(&rest, None).0));
+    let swept = catch_unwind(AssertUnwindSafe(|| execute_receptance_batch(&rest).0));
     let mut swept = match swept {
         Ok(v) => v.into_iter().map(Ok).collect::<Vec<MemberOutcome>>(),
         Err(p) => {
@@ -462,9 +463,6 @@ fn execute_time_batch(
     progress: &[Progress<'_>],
 ) -> Vec<MemberOutcome> {
     use std::panic::{AssertUnwindSafe, catch_unwind};
-    let delay = std::env::var("BALLAST_CASE_DELAY_MS")
-        .ok()
-        .and_then(|v| v.parse::<u64>().ok());
     let mut outcomes: Vec<Option<MemberOutcome>> = (0..cases.len()).map(|_| None).collect();
     let faults: Vec<Option<Fault>> = cases.iter().map(|c| injected_fault(c)).collect();
     // Members that start: their options, observers (logs) and inputs.
@@ -492,9 +490,6 @@ fn execute_time_batch(
             Ok(Err(e)) => outcomes[i] = Some(Ok(Err(e))),
             Err(p) => outcomes[i] = Some(Err(p)),
         }
-    }
-    if let Some(ms) = delay {
-        std::thread::sleep(std::time::Duration::from_millis(ms * starting.len() as u64));
     }
     let inputs: Vec<TimeInput<'_>> = starting
         .iter()

@@ -77,6 +77,7 @@ fn copy_error(e: &TimeError) -> TimeError {
     match e {
         TimeError::Invalid(m) => TimeError::Invalid(m.clone()),
         TimeError::Singular(m) => TimeError::Singular(m.clone()),
+        TimeError::Panicked(m) => TimeError::Panicked(m.clone()),
         other => TimeError::Singular(other.to_string()),
     }
 }

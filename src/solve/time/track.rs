@@ -505,35 +505,14 @@ impl LocalFlexibility {
     /// `row · (K̂⁻¹ r)[dofs]`, from the windowed columns of the reference bay moved to
     /// `p`'s bay; `None` where the window does not fit the track.
     pub fn free_head(&self, p: &RailPoint, r: &[f64]) -> Option<[f64; 3]> {
-        let w = self.window.as_ref()?;
-        let bay = p.elem / self.per_bay;
-        if bay < WINDOW_BAYS || bay + WINDOW_BAYS + 2 > w.bays {
-            return None;
-        }
-        let k = p.elem % self.per_bay;
-        let start = w.lo + bay * w.stride - w.bay * w.stride;
-        let rw = &r[start..start + w.len];
-        // The element's 12 columns are contiguous in table order.
-        let c0 = self.index(p.side, k, 0);
-        let mut q = [0.0f64; 12];
-        for (i, &ri) in rw.iter().enumerate() {
-            let row = &w.cols[i * w.ncols + c0..i * w.ncols + c0 + 12];
-            for (qc, &z) in q.iter_mut().zip(row) {
-                *qc += z * ri;
-            }
-        }
-        let mut u = [0.0; 3];
-        for (i, &qi) in q.iter().enumerate() {
-            for (r_, ur) in u.iter_mut().enumerate() {
-                *ur += p.row[(r_, i)] * qi;
-            }
-        }
-        Some(u)
+        let mut u = [[0.0; 3]];
+        self.free_heads(p, &[r], &mut u).then_some(u[0])
     }
 
     /// [`Self::free_head`] at one point `p` for several right-hand sides `rs` at once
     /// (cases in lock step whose wheel is at the same point): each table entry is loaded
-    /// once for all of them; every result bit-identical to its own `free_head`. Writes
+    /// once for all of them, and each right-hand side gets the operations of a lone one in
+    /// their order, so its result does not depend on the others. Writes
     /// `out[m]` for `rs[m]`; false (nothing written) where the window does not fit.
     pub fn free_heads(&self, p: &RailPoint, rs: &[&[f64]], out: &mut [[f64; 3]]) -> bool {
         let Some(w) = self.window.as_ref() else {
@@ -677,23 +656,10 @@ impl LowerCsc {
         }
     }
 
-    /// `y −= A x` (A symmetric, from its lower triangle).
+    /// `y −= A x` (A symmetric, from its lower triangle): [`Self::sub_mul_k`] of one vector.
     #[inline]
     fn sub_mul(&self, x: &[f64], y: &mut [f64]) {
-        for j in 0..x.len() {
-            let (a, b) = (self.col_ptr[j] as usize, self.col_ptr[j + 1] as usize);
-            let xj = x[j];
-            let mut acc = 0.0;
-            for p in a..b {
-                let i = self.row[p] as usize;
-                let v = self.val[p];
-                y[i] -= v * xj;
-                if i != j {
-                    acc += v * x[i];
-                }
-            }
-            y[j] -= acc;
-        }
+        self.sub_mul_k::<1>(x, y);
     }
 }
 
