@@ -216,7 +216,26 @@ fn batched_cases_are_bit_identical_to_cases_alone_with_a_diverging_member() {
             eight.join("logs").join(format!("{id}.mcap")),
         );
         if k == 5 {
-            assert!(!a.exists() && !b.exists(), "a failed case keeps no log");
+            assert!(
+                !a.exists() && !b.exists(),
+                "a failed case has no log of a case"
+            );
+            // Its log up to the failure is kept aside, the same in both runs.
+            let (fa, fb) = (
+                one.join("logs").join(format!("{id}.failed.mcap")),
+                eight.join("logs").join(format!("{id}.failed.mcap")),
+            );
+            assert!(
+                r1["error"]
+                    .as_str()
+                    .unwrap()
+                    .contains(&format!("logs/{id}.failed.mcap"))
+            );
+            assert_eq!(
+                std::fs::read(&fa).unwrap(),
+                std::fs::read(&fb).unwrap(),
+                "the failed case's kept log differs"
+            );
             continue;
         }
         assert_eq!(
@@ -232,6 +251,12 @@ fn batched_cases_are_bit_identical_to_cases_alone_with_a_diverging_member() {
     let err = cli::stderr(&o);
     assert!(err.contains("done 1, failed 0, reused 15"), "{err}");
     assert_eq!(record(&eight, &ids[5])["status"], "ok");
+    let logs = eight.join("logs");
+    assert!(logs.join(format!("{}.mcap", ids[5])).exists());
+    assert!(
+        !logs.join(format!("{}.failed.mcap", ids[5])).exists(),
+        "the failed attempt's log is removed when the case succeeds"
+    );
     assert_eq!(rows_by_case(&eight, "maxima").len(), 16);
 }
 

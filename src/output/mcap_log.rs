@@ -477,8 +477,19 @@ impl McapLog {
     /// # Errors
     /// [`LogError::Mcap`] or [`LogError::Io`]; the temporary file is removed then and an
     /// existing file at the target is left unchanged.
-    pub fn finish(mut self) -> Result<LogStats, LogError> {
+    pub fn finish(self) -> Result<LogStats, LogError> {
         let path = self.path.clone();
+        self.finish_as(&path)
+    }
+
+    /// Completes the log as [`Self::finish`] does, but renames it to `path` (in the
+    /// target's directory) instead of the target: e.g. the log of a failed run, kept
+    /// under a name of its own up to the failure.
+    ///
+    /// # Errors
+    /// As [`Self::finish`].
+    pub fn finish_as(mut self, path: &Path) -> Result<LogStats, LogError> {
+        let path = path.to_owned();
         let io_err = |error| LogError::Io {
             path: path.clone(),
             error,

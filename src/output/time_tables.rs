@@ -413,4 +413,12 @@ impl StreamingLog {
     pub fn finish(self) -> Result<crate::output::mcap_log::LogStats, LogError> {
         self.log.finish()
     }
+
+    /// Completes the log under another name (see [`McapLog::finish_as`]).
+    ///
+    /// # Errors
+    /// [`LogError`] from finishing.
+    pub fn finish_as(self, path: &Path) -> Result<crate::output::mcap_log::LogStats, LogError> {
+        self.log.finish_as(path)
+    }
 }

@@ -130,6 +130,12 @@ pub fn log_path(out: &Path, id: &str) -> std::path::PathBuf {
     out.join("logs").join(format!("{id}.mcap"))
 }
 
+/// Path of the MCAP log of a case whose solve failed, kept up to the failure (to see
+/// what led to it); removed when the case later succeeds. Never read as a case's log.
+pub fn failed_log_path(out: &Path, id: &str) -> std::path::PathBuf {
+    out.join("logs").join(format!("{id}.failed.mcap"))
+}
+
 /// Progress of a running case: `(done, total)` in the case's own unit (metres travelled
 /// for a time case).
 pub type Progress<'a> = &'a (dyn Fn(f64, f64) + Sync);
@@ -347,14 +353,26 @@ fn time_options(case: &Case, fault: Option<Fault>) -> crate::solve::time::TimeOp
 /// A time case's tables from its result; closes its log.
 fn time_output(
     case: &Case,
+    out: &Path,
     r: Result<crate::solve::time::TimeResult, crate::solve::time::TimeError>,
     log: Option<time_tables::StreamingLog>,
     fault: Option<Fault>,
 ) -> Result<CaseOutput, CaseError> {
-    let mut r = r.map_err(|e| match e {
-        crate::solve::time::TimeError::Invalid(m) => CaseError::Invalid(m),
-        other => CaseError::Solve(other.to_string()),
-    })?;
+    let (mut r, log) = match (r, log) {
+        (Ok(r), log) => (r, log),
+        (Err(crate::solve::time::TimeError::Invalid(m)), _) => return Err(CaseError::Invalid(m)),
+        // A solve that failed on the way (divergence, no convergence) keeps its log up to
+        // the failure under a name of its own, and says where.
+        (Err(e), Some(log)) => {
+            let failed = failed_log_path(out, &case.id);
+            let kept = match log.finish_as(&failed) {
+                Ok(_) => format!("; its log up to the failure: logs/{}.failed.mcap", case.id),
+                Err(le) => format!("; its log could not be kept: {le}"),
+            };
+            return Err(CaseError::Solve(format!("{e}{kept}")));
+        }
+        (Err(e), None) => return Err(CaseError::Solve(e.to_string())),
+    };
     if fault == Some(Fault::NonFinite) {
         r.summary.maxima[0].poison();
     }
@@ -372,6 +390,8 @@ fn time_output(
         log.finish()
             .map_err(|e| CaseError::Solve(format!("writing the log: {e}")))?;
     }
+    // A failed attempt's log is out of date now.
+    let _ = std::fs::remove_file(failed_log_path(out, &case.id));
     Ok(CaseOutput {
         tables: vec![
             ("maxima", maxima, time_tables::maxima_units()),
@@ -401,7 +421,7 @@ fn execute_time(
         },
         &mut observer,
     );
-    time_output(case, r, observer.log.take(), fault)
+    time_output(case, out, r, observer.log.take(), fault)
 }
 
 /// One member's outcome in a batch: its output, or its error, or the message of its
@@ -527,7 +547,7 @@ fn execute_time_batch(
     for ((&i, r), mut o) in starting.iter().zip(results).zip(observers) {
         let log = o.log.take();
         outcomes[i] = Some(catch_unwind(AssertUnwindSafe(|| {
-            time_output(cases[i], r, log, faults[i])
+            time_output(cases[i], out, r, log, faults[i])
         })));
     }
     outcomes

@@ -303,7 +303,14 @@ fn run_lock_step<'s>(
         for (slot, err) in leaving {
             let (i, r) = runs.remove(slot);
             results[i] = Some(match err {
-                Some(e) => Err(e),
+                Some(e) => {
+                    // A panic while flushing changes nothing: the case failed already.
+                    let _ = guarded(|| {
+                        r.flush_after_failure();
+                        Ok(())
+                    });
+                    Err(e)
+                }
                 None => guarded(|| r.finish()),
             });
         }

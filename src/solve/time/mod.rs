@@ -48,6 +48,7 @@
 pub mod coupled;
 pub mod envelope;
 pub mod lockstep;
+mod newton;
 pub mod options;
 pub mod run;
 pub mod scheme;
@@ -72,6 +73,7 @@ use coupled::{WheelsetKinematics, wheelset_forces};
 use envelope::{Envelope, EnvelopeRow};
 pub use lockstep::simulate_batch;
 use nalgebra::{DMatrix, DVector, SMatrix, SVector};
+use newton::{Jacobian, WheelForces, newton};
 pub use options::TimeOptions;
 pub use run::{PROBE_CLEARANCE, RunPlan, plan_run, run_window};
 use sections::{SectionRow, Sections};
@@ -914,6 +916,15 @@ impl<'a> CaseRun<'a> {
             .map_err(TimeError::Observer)
     }
 
+    /// After a failure (divergence, no convergence): flushes the records still in the
+    /// low-pass filter's pipeline to the observer, best effort, so that the case's log
+    /// reaches the last accepted step (the filter treats it as the end of the signal).
+    pub(crate) fn flush_after_failure(mut self) {
+        let mut obs = ToObserver(&mut *self.observer);
+        let mut sinks: [&mut dyn RecordSink; 1] = [&mut obs];
+        let _ = self.pipeline.finish(&mut sinks);
+    }
+
     /// Flushes the outputs and returns the result.
     ///
     /// # Errors
@@ -951,73 +962,6 @@ impl<'a> CaseRun<'a> {
             plan: self.plan.clone(),
         })
     }
-}
-
-/// The forces of the rails on the eight wheels (global axes, N).
-type WheelForces = [[f64; 3]; 8];
-
-/// A Newton iteration's Jacobian, kept across steps: the contact law changes little from
-/// one step to the next, so the factorised Jacobian of an earlier step is reused
-/// (quasi-Newton) until it stops converging fast or grows old.
-struct Jacobian {
-    lu: Option<nalgebra::LU<f64, nalgebra::Const<24>, nalgebra::Const<24>>>,
-    age: usize,
-}
-
-/// Steps after which the Jacobian is recomputed even if it still converges.
-const JACOBIAN_MAX_AGE: usize = 50;
-
-/// Solves `F = Φ(F)` from `f0` until the residual is below a tenth of `tol` (the caller checks
-/// the result against the exact solve anyway). The Jacobian `I − ∂Φ/∂F` is built by forward
-/// differences (24 evaluations of the cheap law) when there is none, when it is old, or
-/// when the iteration converges slowly with it.
-fn newton(
-    eval: &dyn Fn(&WheelForces) -> WheelForces,
-    f0: WheelForces,
-    tol: f64,
-    jac: &mut Jacobian,
-) -> WheelForces {
-    let mut f = f0;
-    if jac.age >= JACOBIAN_MAX_AGE {
-        jac.lu = None;
-    }
-    jac.age += 1;
-    let mut fresh = false;
-    for it in 0..30 {
-        let phi = eval(&f);
-        let r = flatten(&f) - flatten(&phi);
-        if r.amax() < 0.1 * tol {
-            break;
-        }
-        if jac.lu.is_none() || (it >= 4 && !fresh) {
-            let mut m = SMatrix::<f64, 24, 24>::identity();
-            let ff = flatten(&f);
-            for j in 0..24 {
-                let h = 1e-3f64.max(1e-7 * ff[j].abs());
-                let mut fp = f;
-                fp[j / 3][j % 3] += h;
-                let dphi = (flatten(&eval(&fp)) - flatten(&phi)) / h;
-                for i in 0..24 {
-                    m[(i, j)] -= dphi[i];
-                }
-            }
-            jac.lu = Some(m.lu());
-            jac.age = 0;
-            fresh = true;
-        }
-        let Some(dx) = jac.lu.as_ref().and_then(|lu| lu.solve(&(-r))) else {
-            jac.lu = None;
-            break;
-        };
-        for j in 0..24 {
-            f[j / 3][j % 3] += dx[j];
-        }
-    }
-    f
-}
-
-fn flatten(f: &[[f64; 3]; 8]) -> SVector<f64, 24> {
-    SVector::<f64, 24>::from_fn(|i, _| f[i / 3][i % 3])
 }
 
 fn max_diff(a: &[[f64; 3]; 8], b: &[[f64; 3]; 8]) -> f64 {
