@@ -366,7 +366,10 @@ fn time_output(
         (Err(e), Some(log)) => {
             let failed = failed_log_path(out, &case.id);
             let kept = match log.finish_as(&failed) {
-                Ok(_) => format!("; its log up to the failure: logs/{}.failed.mcap", case.id),
+                Ok(_) => format!(
+                    "; its log up to the failure: {}",
+                    failed.strip_prefix(out).unwrap_or(&failed).display()
+                ),
                 Err(le) => format!("; its log could not be kept: {le}"),
             };
             return Err(CaseError::Solve(format!("{e}{kept}")));

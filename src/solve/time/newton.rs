@@ -31,8 +31,8 @@ const JACOBIAN_MAX_AGE: usize = 50;
 /// wheel in flange contact at 1.02 km, stuck at a residual of 1.8e5 N). So a step is taken
 /// only if it reduces the residual's 2-norm: a full step that does not is retried with a
 /// Jacobian built at the current iterate if the one used was not, else halved
-/// (backtracking, down to 1/256 of the step, then taken anyway). On a smooth stretch the full step always passes this test,
-/// and the iteration is the plain (quasi-)Newton one.
+/// (backtracking, down to 1/256 of the step, then taken anyway). On a smooth stretch the
+/// full step always passes this test, and the iteration is the plain (quasi-)Newton one.
 pub(super) fn newton(
     eval: &dyn Fn(&WheelForces) -> WheelForces,
     f0: WheelForces,
@@ -53,14 +53,13 @@ pub(super) fn newton(
         if r.amax() < 0.1 * tol {
             break;
         }
-        if jac.lu.is_none() || (it >= 4 && !fresh) {
-            jac.lu = Some(jacobian_lu(eval, &f, &phi));
-            jac.age = 0;
-            fresh = true;
-            here = true;
-        }
-        let Some(mut dx) = jac.lu.as_ref().and_then(|lu| lu.solve(&(-r))) else {
-            jac.lu = None;
+        let step = if jac.lu.is_none() || (it >= 4 && !fresh) {
+            (fresh, here) = (true, true);
+            rebuilt_step(eval, &f, &phi, &r, jac)
+        } else {
+            step_of(jac, &r)
+        };
+        let Some(mut dx) = step else {
             break;
         };
         let norm = r.norm();
@@ -82,12 +81,8 @@ pub(super) fn newton(
             if !here {
                 // A Jacobian of another iterate (or step) need not give a descent
                 // direction here: rebuild it at this iterate and retry the full step.
-                jac.lu = Some(jacobian_lu(eval, &f, &phi));
-                jac.age = 0;
-                fresh = true;
-                here = true;
-                let Some(d) = jac.lu.as_ref().and_then(|lu| lu.solve(&(-r))) else {
-                    jac.lu = None;
+                (fresh, here) = (true, true);
+                let Some(d) = rebuilt_step(eval, &f, &phi, &r, jac) else {
                     return f;
                 };
                 dx = d;
@@ -98,6 +93,29 @@ pub(super) fn newton(
         }
     }
     f
+}
+
+/// The Newton step `−J⁻¹ r` with the factorised Jacobian of `jac`; None (and `jac`
+/// cleared) if it is singular.
+fn step_of(jac: &mut Jacobian, r: &SVector<f64, 24>) -> Option<SVector<f64, 24>> {
+    let dx = jac.lu.as_ref().and_then(|lu| lu.solve(&(-r)));
+    if dx.is_none() {
+        jac.lu = None;
+    }
+    dx
+}
+
+/// [`step_of`] with `jac` rebuilt at `f` (where the law gives `phi`, the residual is `r`).
+fn rebuilt_step(
+    eval: &dyn Fn(&WheelForces) -> WheelForces,
+    f: &WheelForces,
+    phi: &SVector<f64, 24>,
+    r: &SVector<f64, 24>,
+    jac: &mut Jacobian,
+) -> Option<SVector<f64, 24>> {
+    jac.lu = Some(jacobian_lu(eval, f, phi));
+    jac.age = 0;
+    step_of(jac, r)
 }
 
 /// The LU factors of the Jacobian `I − ∂Φ/∂F` at `f` (where the law gives `phi`), by forward
