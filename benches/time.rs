@@ -21,18 +21,26 @@
 //! per case (solve, contact, bookkeeping with the history right-hand side, outputs).
 //! `threads=1` measures one thread only.
 //!
+//! `cargo bench --bench time -- contact [ROUNDS] [KIND]` (issue 13): the cost of the
+//! profile contact against the conical one, side by side: the contact table's build
+//! (S1002 / 60E1, once per case; fastest of five) and the reference case (default rigid
+//! sleepers, default window and rail mesh) with either geometry, run alternately `ROUNDS`
+//! times each (default 2) so that a change of the machine's load hits both alike; the
+//! per-step split as in `steps`, and the ratio of the fastest rounds' contact time.
+//!
 //! Any other argument filters the sleeper types (`rigid`, `beam`, `solid`). Prints
 //! Markdown tables; figures in docs/performance.md.
 
-use ballast::model::contact::ContactParams;
+use ballast::model::contact::{ContactGeometry, ContactParams};
 use ballast::model::params::{SleeperKind, TrackParams};
 use ballast::model::track::TrackModel;
-use ballast::model::vehicle::VehicleParams;
+use ballast::model::vehicle::{VehicleModel, VehicleParams};
 use ballast::solve::time::options::{DEFAULT_WINDOW, Scheme, TimeOptions, TrackMode};
 use ballast::solve::time::scheme::Coefficients;
 use ballast::solve::time::track::BatchBuffer;
 use ballast::solve::time::track::{EffectiveFactor, TrackSystem};
 use ballast::solve::time::{NoObserver, Observer, TimeInput, TimeResult, simulate, simulate_batch};
+use std::path::Path;
 use std::time::Instant;
 
 /// The travel of the reference case, m: the run the former 140-sleeper finite track
@@ -40,11 +48,15 @@ use std::time::Instant;
 const REFERENCE_DISTANCE: f64 = 51.4;
 
 fn run(track: &TrackParams, opts: &TimeOptions) -> (TimeResult, f64) {
+    run_with(track, &ContactParams::default(), opts)
+}
+
+fn run_with(track: &TrackParams, contact: &ContactParams, opts: &TimeOptions) -> (TimeResult, f64) {
     let t = Instant::now();
     let r = simulate(&TimeInput {
         track,
         vehicle: &VehicleParams::default(),
-        contact: &ContactParams::default(),
+        contact,
         options: opts,
         seed: 1,
     })
@@ -331,6 +343,77 @@ fn batch_table(args: &[String]) {
     }
 }
 
+/// The profile contact's cost against the conical tread's (issue 13's 20 % limit).
+fn contact_table(rounds: usize, kind: SleeperKind) {
+    let vehicle = VehicleParams::default();
+    let load = VehicleModel::build(&vehicle).static_wheel_load();
+    let profiles = ContactParams::default();
+    let build = (0..5)
+        .map(|_| {
+            let t = Instant::now();
+            let table = profiles.contact_table(vehicle.wheel_radius, load, Path::new("."));
+            std::hint::black_box(&table);
+            t.elapsed().as_secs_f64()
+        })
+        .fold(f64::INFINITY, f64::min);
+    println!(
+        "contact table (S1002 / 60E1 1:40, ±15 mm, 0.05 mm): {:.1} ms\n",
+        build * 1e3
+    );
+    let mut track = TrackParams::default();
+    track.sleeper.kind = kind;
+    let opts = TimeOptions {
+        log: false,
+        distance: REFERENCE_DISTANCE,
+        ..TimeOptions::default()
+    };
+    println!(
+        "| sleepers | geometry | round | step (µs) | solve (µs) | contact (µs) | bookkeeping (µs) | outputs (µs) | solves/step | setup (s) | whole case (s) |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|---|---|");
+    let mut best = [f64::INFINITY; 2];
+    for round in 0..rounds {
+        for (g, geometry) in [ContactGeometry::Conical, ContactGeometry::Profiles]
+            .into_iter()
+            .enumerate()
+        {
+            let contact = ContactParams {
+                geometry,
+                ..ContactParams::default()
+            };
+            let (r, wall) = run_with(&track, &contact, &opts);
+            let n = r.steps as f64;
+            let us = |d: std::time::Duration| d.as_secs_f64() / n * 1e6;
+            let t = &r.timing;
+            best[g] = best[g].min(us(t.contact));
+            println!(
+                "| {kind} | {geometry:?} | {round} | {:.0} | {:.0} | {:.0} | {:.0} | {:.0} | {:.3} | {:.2} | {wall:.1} |",
+                us(t.solve) + us(t.contact) + us(t.bookkeeping) + us(t.outputs),
+                us(t.solve),
+                us(t.contact),
+                us(t.bookkeeping),
+                us(t.outputs),
+                r.solves as f64 / n,
+                t.setup.as_secs_f64(),
+            );
+        }
+    }
+    println!(
+        "\ncontact per step, fastest round: conical {:.0} µs, profiles {:.0} µs (ratio {:.2})",
+        best[0],
+        best[1],
+        best[1] / best[0]
+    );
+}
+
+fn kind_arg(arg: Option<&String>) -> SleeperKind {
+    match arg.map(String::as_str) {
+        Some("beam") => SleeperKind::Beam,
+        Some("solid") => SleeperKind::Solid,
+        _ => SleeperKind::Rigid,
+    }
+}
+
 fn main() {
     faer::set_global_parallelism(faer::Par::Seq);
     // `cargo bench` passes `--bench`.
@@ -341,12 +424,10 @@ fn main() {
     if args.first().map(String::as_str) == Some("batch") {
         batch_table(&args[1..]);
     } else if args.first().map(String::as_str) == Some("linear") {
-        let kind = match args.get(1).map(String::as_str) {
-            Some("beam") => SleeperKind::Beam,
-            Some("solid") => SleeperKind::Solid,
-            _ => SleeperKind::Rigid,
-        };
-        linear_table(kind);
+        linear_table(kind_arg(args.get(1)));
+    } else if args.first().map(String::as_str) == Some("contact") {
+        let rounds = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(2);
+        contact_table(rounds, kind_arg(args.get(2)));
     } else {
         steps_table(&args);
     }
