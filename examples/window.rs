@@ -8,6 +8,7 @@
 //! cargo run --release --example window -- beam            # another sleeper type
 //! cargo run --release --example window -- rigid ballast.vertical_stiffness=1e7 rail_elements=8
 //! cargo run --release --example window -- rigid windows=60,80,100
+//! cargo run --release --example window -- solid rail_elements=16   # the default mesh (docs/model.md)
 //! ```
 //!
 //! The run: 200 km/h over German low disturbance (seed 1), 51.4 m of travel from a 30 m

@@ -161,8 +161,11 @@ pub struct TimeOptions {
     /// elements a bay, 2026-12-23; table in docs/model.md) puts the shortest window within
     /// the tolerances at 60 for the forces, the car body, the PSDs, the probe and
     /// the envelope's displacements and low-pass accelerations; 80 meets them with more
-    /// margin. The envelope's raw (unfiltered) accelerations differ by 3.35 % at 80 and are
-    /// within 1 % only at 120. Beam and solid sleepers and the 16-element mesh are unswept.
+    /// margin. The same sweep at the default 16 rail elements a bay, for rigid, beam and
+    /// solid sleepers: 80 meets the tolerances for every model (vertical ≤ 0.59 %,
+    /// lateral ≤ 2.2 %, PSDs ≤ 0.09 dB) and 60 is again the shortest that does. The
+    /// envelope's raw (unfiltered) accelerations differ by 1.0–2.1 % at 60–120 and do not
+    /// fall with W (3.35 % at 80 with 4 elements a bay): a floor the window does not set.
     pub window: usize,
     /// Travel of the vehicle, m, ≥ 0; 0 (the default) means: from the track — over a
     /// measured profile the whole profile (the front wheelset ends `margin` before its last
