@@ -148,18 +148,24 @@ fn steps_table(filter: &[String]) {
     }
 }
 
+/// The reference case of `kind` over `distance` m on the default window, no log.
+fn reference(kind: SleeperKind, distance: f64) -> (TrackParams, TimeOptions) {
+    let mut track = TrackParams::default();
+    track.sleeper.kind = kind;
+    let opts = TimeOptions {
+        log: false,
+        distance,
+        ..TimeOptions::default()
+    };
+    (track, opts)
+}
+
 fn linear_table(kind: SleeperKind) {
     println!("| sleepers | distance (m) | steps | wall (s) | wall per m (ms) |");
     println!("|---|---|---|---|---|");
     let mut per_m = Vec::new();
     for d in [200.0, 2000.0] {
-        let mut track = TrackParams::default();
-        track.sleeper.kind = kind;
-        let opts = TimeOptions {
-            log: false,
-            distance: d,
-            ..TimeOptions::default()
-        };
+        let (track, opts) = reference(kind, d);
         let (r, wall) = run(&track, &opts);
         per_m.push(wall / d);
         println!(
@@ -296,13 +302,7 @@ fn batch_table(args: &[String]) {
     );
     println!("|---|---|---|---|---|---|---|---|---|---|");
     for &kind in &kinds {
-        let mut track = TrackParams::default();
-        track.sleeper.kind = kind;
-        let opts = TimeOptions {
-            log: false,
-            distance: REFERENCE_DISTANCE,
-            ..TimeOptions::default()
-        };
+        let (track, opts) = reference(kind, REFERENCE_DISTANCE);
         for &threads in &threads {
             let mut alone_cpu = 0.0;
             let mut maxima: Vec<Vec<u64>> = Vec::new();
@@ -360,13 +360,7 @@ fn contact_table(rounds: usize, kind: SleeperKind) {
         "contact table (S1002 / 60E1 1:40, ±15 mm, 0.05 mm): {:.1} ms\n",
         build * 1e3
     );
-    let mut track = TrackParams::default();
-    track.sleeper.kind = kind;
-    let opts = TimeOptions {
-        log: false,
-        distance: REFERENCE_DISTANCE,
-        ..TimeOptions::default()
-    };
+    let (track, opts) = reference(kind, REFERENCE_DISTANCE);
     println!(
         "| sleepers | geometry | round | step (µs) | solve (µs) | contact (µs) | bookkeeping (µs) | outputs (µs) | solves/step | setup (s) | whole case (s) |"
     );

@@ -68,29 +68,31 @@ for v in vals:
             sq=list(g["q"] / 1e3), su=list(g["u"] * 1e3), sa=list(g["a"]), scb=cbm,
             wall=c["wall_time_s"][0])
         rows[(v, k)] = r
+def complete():
+    """(value, [rigid, beam, solid] rows) of the sweep's values whose three cases are ok."""
+    for v in vals:
+        rs = [rows.get((v, k)) for k in kinds]
+        if all(r is not None for r in rs):
+            yield v, rs
+        else:
+            print(v, "incomplete")
 def mean(xs): return sum(xs) / len(xs)
 def se(xs):
     m = mean(xs); return math.sqrt(sum((x - m) ** 2 for x in xs) / (len(xs) - 1) / len(xs))
 print(f"\n## maxima.parquet (probe chain, whole run after run-up); each cell rigid / beam / solid")
 print(f"| {param} | Q max (kN) | car body lat lp (m/s²) | sleeper lat disp (mm) | sleeper lat acc (m/s²) | same lp |")
 print("|---|---|---|---|---|---|")
-for v in vals:
-    rs = [rows.get((v, k)) for k in kinds]
-    if any(r is None for r in rs): print(v, "incomplete"); continue
+for v, rs in complete():
     print(f"| {v:g} | {cell([r['q'] for r in rs], '%.2f')} | {cell([r['cb'] for r in rs], '%.4f')} | {cell([r['u'] for r in rs], '%.4f')} | {cell([r['a'] for r in rs], '%.2f')} | {cell([r['alp'] for r in rs], '%.2f')} |")
 print(f"\n## envelope (every sleeper): max over the run; first 500 m in ()")
 print(f"| {param} | Q (kN) | sleeper lat disp (mm) | sleeper lat acc lp (m/s²) |")
 print("|---|---|---|---|")
-for v in vals:
-    rs = [rows.get((v, k)) for k in kinds]
-    if any(r is None for r in rs): continue
+for v, rs in complete():
     print(f"| {v:g} | {cell([r['eq'] for r in rs], '%.2f')} ({cell([r['hq'] for r in rs], '%.2f')}) | {cell([r['eu'] for r in rs], '%.3f')} ({cell([r['hu'] for r in rs], '%.3f')}) | {cell([r['ea'] for r in rs], '%.2f')} |")
 print(f"\n## mean over {sec:g} m sections of the section maximum ± standard error (n sections); beam only, and rigid/solid mean")
 print(f"| {param} | n | Q (kN) | car body lat lp (m/s²) | sleeper lat disp (mm) | sleeper lat acc lp (m/s²) |")
 print("|---|---|---|---|---|---|")
-for v in vals:
-    rs = [rows.get((v, k)) for k in kinds]
-    if any(r is None for r in rs): continue
+for v, rs in complete():
     def f(key, fmt):
         return " / ".join((fmt % mean(r[key])) for r in rs) + (" ± " + fmt % se(rs[1][key]))
     print(f"| {v:g} | {len(rs[1]['sq'])} | {f('sq','%.1f')} | {f('scb','%.3f')} | {f('su','%.3f')} | {f('sa','%.2f')} |")
