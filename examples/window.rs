@@ -27,7 +27,7 @@
 //! and the largest PSD difference (dB) below 500 Hz of the wheel loads and car-body
 //! accelerations. Options: a sleeper type; `windows=…`; `rail_elements=N` (rail elements
 //! per bay, even); `ballast.vertical_stiffness=…`, `ballast.lateral_stiffness=…`;
-//! `speed=…` (km/h).
+//! `speed=…` (km/h); `tolerance=…` (the contact iteration's, N; default 1).
 
 use ballast::model::contact::ContactParams;
 use ballast::model::params::{SleeperKind, TrackParams};
@@ -78,6 +78,7 @@ fn main() {
     track.layout.rail_elements_per_bay = 4;
     let mut windows = vec![50, 60, 70, 80, 100, 120];
     let mut speed = 200.0;
+    let mut tolerance = TimeOptions::default().tolerance;
     for a in &args {
         match a.split_once('=') {
             None => {
@@ -96,6 +97,7 @@ fn main() {
                 track.ballast.lateral_stiffness = v.parse().unwrap()
             }
             Some(("speed", v)) => speed = v.parse().unwrap(),
+            Some(("tolerance", v)) => tolerance = v.parse().unwrap(),
             Some((k, _)) => panic!("unknown option {k}"),
         }
     }
@@ -104,6 +106,7 @@ fn main() {
         margin: 30.0,
         distance: 51.4,
         speed,
+        tolerance,
         ..TimeOptions::default()
     };
     let mut long = track.clone();
