@@ -575,7 +575,7 @@ impl<'a> CaseRun<'a> {
             d_base: [[0.0; 3]; 8],
             vh_rail: [[0.0; 3]; 8],
             a_blocks: [[SMatrix::<f64, 3, 3>::zeros(); 8]; 8],
-            jacobian: Jacobian { lu: None, age: 0 },
+            jacobian: Jacobian::default(),
             have_base: false,
             step: 0,
             solves: 0,
@@ -757,7 +757,7 @@ impl<'a> CaseRun<'a> {
     fn load(&mut self) {
         let tc = Instant::now();
         if self.have_base {
-            let mut jac = std::mem::replace(&mut self.jacobian, Jacobian { lu: None, age: 0 });
+            let mut jac = std::mem::take(&mut self.jacobian);
             let eval = |f: &[[f64; 3]; 8]| -> [[f64; 3]; 8] { self.law_forces(f) };
             let f = newton(&eval, self.f_try, self.opts.tolerance, &mut jac);
             self.f_try = f;

@@ -9,10 +9,11 @@ pub(super) type WheelForces = [[f64; 3]; 8];
 
 /// A Newton iteration's Jacobian, kept across steps: the contact law changes little from
 /// one step to the next, so the factorised Jacobian of an earlier step is reused
-/// (quasi-Newton) until it stops converging fast or grows old.
+/// (quasi-Newton) until it stops converging fast or grows old. The default has none yet.
+#[derive(Default)]
 pub(super) struct Jacobian {
-    pub(super) lu: Option<nalgebra::LU<f64, nalgebra::Const<24>, nalgebra::Const<24>>>,
-    pub(super) age: usize,
+    lu: Option<nalgebra::LU<f64, nalgebra::Const<24>, nalgebra::Const<24>>>,
+    age: usize,
 }
 
 /// Steps after which the Jacobian is recomputed even if it still converges.
@@ -139,7 +140,7 @@ fn jacobian_lu(
     m.lu()
 }
 
-pub(super) fn flatten(f: &[[f64; 3]; 8]) -> SVector<f64, 24> {
+fn flatten(f: &[[f64; 3]; 8]) -> SVector<f64, 24> {
     SVector::<f64, 24>::from_fn(|i, _| f[i / 3][i % 3])
 }
 
@@ -150,10 +151,6 @@ mod tests {
     /// Every component the same scalar law `f = φ(f)`.
     fn uniform(phi: impl Fn(f64) -> f64) -> impl Fn(&WheelForces) -> WheelForces {
         move |f: &WheelForces| std::array::from_fn(|k| std::array::from_fn(|c| phi(f[k][c])))
-    }
-
-    fn fresh() -> Jacobian {
-        Jacobian { lu: None, age: 0 }
     }
 
     /// `r(f) = f − φ(f) = s·atan(f/s)`: plain Newton on atan diverges from any start beyond
@@ -170,7 +167,7 @@ mod tests {
             x -= x.atan() * (1.0 + x * x);
         }
         assert!(x.abs() > 1e3, "plain Newton on atan from 2 diverges: {x}");
-        let f = newton(&eval, f0, 1.0, &mut fresh());
+        let f = newton(&eval, f0, 1.0, &mut Jacobian::default());
         for v in flatten(&f).iter() {
             assert!(v.abs() < 0.1, "{v}");
         }
@@ -197,7 +194,12 @@ mod tests {
             }
         }
         let root = 0.5 * (lo + hi);
-        let f = newton(&uniform(phi), [[3.0 * d0 / a; 3]; 8], 1.0, &mut fresh());
+        let f = newton(
+            &uniform(phi),
+            [[3.0 * d0 / a; 3]; 8],
+            1.0,
+            &mut Jacobian::default(),
+        );
         for v in flatten(&f).iter() {
             assert!((v - root).abs() < 0.1, "{v} against {root}");
         }
@@ -207,7 +209,7 @@ mod tests {
     #[test]
     fn newton_on_a_smooth_law_takes_full_steps() {
         let eval = uniform(|f| 0.5 * f - 1e-6 * f * f + 1e3);
-        let f = newton(&eval, [[0.0; 3]; 8], 1e-3, &mut fresh());
+        let f = newton(&eval, [[0.0; 3]; 8], 1e-3, &mut Jacobian::default());
         // r(f) = 0.5 f + 1e-6 f² − 1e3: root (−0.5 + √(0.25 + 4e-3))/2e-6.
         let root = (-0.5 + (0.25f64 + 4e-3).sqrt()) / 2e-6;
         for v in flatten(&f).iter() {
