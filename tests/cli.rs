@@ -20,6 +20,55 @@ fn short_track(dir: &Path) -> String {
     p.display().to_string()
 }
 
+/// `ballast receptance` takes the rail mesh from the highest frequency and the direction
+/// unless the parameter file sets it (`default_rail_elements_per_bay`; the sweeps of the
+/// other test are what it gives to 3 kHz).
+#[test]
+fn receptance_rail_mesh_follows_the_frequencies_unless_the_file_sets_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let params = short_track(dir.path());
+    let set = dir.path().join("set.toml");
+    std::fs::write(
+        &set,
+        "layout.sleepers = 12\nlayout.rail_elements_per_bay = 4\n",
+    )
+    .unwrap();
+    let run = |params: &str, direction: &str, fmax: &str| {
+        let o = ballast(&[
+            "receptance",
+            "--sleeper",
+            "rigid",
+            "--direction",
+            direction,
+            "--fmax",
+            fmax,
+            "--count",
+            "3",
+            "--params",
+            params,
+            "--no-plot",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        let err = String::from_utf8_lossy(&o.stderr).into_owned();
+        assert!(o.status.success(), "{err}");
+        err
+    };
+    for (direction, fmax, mesh) in [
+        ("vertical", "2400", 16),
+        ("vertical", "2500", 32),
+        ("lateral", "600", 16),
+        ("lateral", "1000", 32),
+    ] {
+        let err = run(&params, direction, fmax);
+        let want = format!("({mesh} rail elements a bay)");
+        assert!(err.contains(&want), "{direction} to {fmax} Hz: {err}");
+    }
+    let err = run(set.to_str().unwrap(), "lateral", "3000");
+    assert!(err.contains("(4 rail elements a bay)"), "{err}");
+}
+
 #[test]
 fn receptance_writes_table_and_plots() {
     let dir = tempfile::tempdir().unwrap();
@@ -40,7 +89,10 @@ fn receptance_writes_table_and_plots() {
         "--out",
         out.to_str().unwrap(),
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    // Lateral to 3 kHz, the mesh not set in the file: the mesh within 2 % to 3 kHz.
+    assert_eq!(err.matches("(64 rail elements a bay)").count(), 3, "{err}");
     let table = out.join("receptance.parquet");
     let df = read_parquet(&table).unwrap();
     // 3 sleeper models × 12 frequencies × 3 points.

@@ -8,7 +8,8 @@ use ballast::fem::dofmap::Side;
 use ballast::model::params::{SleeperKind, SupportBasis, TrackParams};
 use ballast::model::track::TrackModel;
 use ballast::solve::receptance::{
-    Direction, LoadCase, Position, Rails, frequency_range, probes_and_load, receptance,
+    Direction, LoadCase, Position, Rails, default_rail_elements_per_bay, frequency_range,
+    probes_and_load, receptance,
 };
 use ballast::solve::statics::StaticSolver;
 use common::{params_with, peak_frequency};
@@ -1179,6 +1180,16 @@ fn default_rail_mesh_is_within_two_percent_of_the_extrapolated_receptance() {
     faer::set_global_parallelism(faer::Par::Seq);
     let sleepers = 20;
     let n = TrackParams::default().layout.rail_elements_per_bay;
+    // The default of a time case and of a receptance sweep to 2.4 kHz vertically or
+    // 600 Hz laterally.
+    assert_eq!(
+        n,
+        default_rail_elements_per_bay(&[2400.0], &[Direction::Vertical])
+    );
+    assert_eq!(
+        n,
+        default_rail_elements_per_bay(&[600.0], &[Direction::Lateral])
+    );
     let base = params_with(sleepers);
     let l = base.layout.spacing;
     let mut freqs = frequency_range(1.0, 500.0, 12, true);
@@ -1265,6 +1276,94 @@ fn default_rail_mesh_is_within_two_percent_of_the_extrapolated_receptance() {
                 100.0 * e3
             );
             assert!(e < 0.02, "{what}: {:.2} % at {at:.0} Hz", 100.0 * e);
+        }
+    }
+}
+
+/// The finer rail meshes a receptance sweep gets by default from its highest frequency
+/// (`default_rail_elements_per_bay`: 32 to 2.5 kHz vertically and 2.3 kHz laterally, 64
+/// to 3 kHz), each against the Richardson extrapolation of order 2 from it and twice it
+/// (the order the test above measures; the reference of the issue), within the issue's
+/// 2 % up to the frequency it is chosen for, every sleeper model, all four rail
+/// receptances, on the grid of the test of the 16-element mesh (12 log-spaced
+/// frequencies to 500 Hz, 50 Hz steps from 550 Hz to 3 kHz), leaving out ±2 % of frequency
+/// around the pinned-pinned peak of the load's direction (located on the rigid track with
+/// 32 elements, 0.02 % from its extrapolated frequency). 64 is the mesh that meets 2 % up
+/// to 3 kHz: 32 is 4.3–7.7 % off in 2–3 kHz (docs/model.md), so the test fails if the rule
+/// picks 32 for 3 kHz. A 12-sleeper track keeps the 128-element mesh small (the mesh
+/// error is a local property of the rail; the test of the 16-element mesh uses 20).
+#[test]
+fn receptance_rail_mesh_default_is_within_two_percent_up_to_its_frequency() {
+    faer::set_global_parallelism(faer::Par::Seq);
+    let sleepers = 12;
+    let base = params_with(sleepers);
+    let l = base.layout.spacing;
+    let both = [Direction::Vertical, Direction::Lateral];
+    let n32 = default_rail_elements_per_bay(&[2500.0], &[Direction::Vertical]);
+    assert_eq!(
+        n32,
+        default_rail_elements_per_bay(&[2300.0], &[Direction::Lateral])
+    );
+    let n64 = default_rail_elements_per_bay(&[3000.0], &both);
+    assert_eq!(n64, 2 * n32, "the test computes n, 2n and 4n");
+    let mut freqs = frequency_range(1.0, 500.0, 12, true);
+    freqs.extend((11..=60).map(|k| 50.0 * k as f64));
+    let rigid32 = rail_mesh_track(SleeperKind::Rigid, sleepers, n32);
+    let f_pp: Vec<f64> = [(0, base.rail.i_vertical), (2, base.rail.i_lateral)]
+        .into_iter()
+        .map(|(load, inertia)| {
+            let f_ss = timoshenko_ss_frequency(&base, l, inertia);
+            rail_extremum(&rigid32, load, (0.9 * f_ss, 1.1 * f_ss), true)
+        })
+        .collect();
+    for kind in SleeperKind::ALL {
+        // r[k][load][frequency] with n32·2^k elements a bay.
+        let r: Vec<Vec<Vec<c64>>> = (0..3)
+            .map(|k| {
+                let model = if k == 0 && kind == SleeperKind::Rigid {
+                    rigid32.clone()
+                } else {
+                    rail_mesh_track(kind, sleepers, n32 << k)
+                };
+                rail_receptances(&model, &freqs)
+            })
+            .collect();
+        for i in 0..RAIL_LOADS.len() {
+            let (pp, top32) = match RAIL_LOADS[i].0 {
+                Direction::Vertical => (f_pp[0], 2500.0),
+                Direction::Lateral => (f_pp[1], 2300.0),
+            };
+            // Largest relative error of mesh k against Richardson from k and k + 1, up to
+            // `to`, and where.
+            let worst = |k: usize, to: f64| {
+                (0..freqs.len())
+                    .filter(|&j| freqs[j] <= to && (freqs[j] / pp - 1.0).abs() > 0.02)
+                    .map(|j| {
+                        let r_inf = richardson(r[k][i][j], r[k + 1][i][j]);
+                        ((r[k][i][j] - r_inf).norm() / r_inf.norm(), freqs[j])
+                    })
+                    .fold((0.0, 0.0), |a, b| if b.0 > a.0 { b } else { a })
+            };
+            let what = format!("{kind}, {}", rail_load_name(i));
+            let (e32, at32) = worst(0, top32);
+            let (e32_3k, at32_3k) = worst(0, 3000.0);
+            let (e64, at64) = worst(1, 3000.0);
+            eprintln!(
+                "{what}: {n32}/bay within {:.2} % (at {at32:.0} Hz) up to {top32} Hz, {:.2} % (at {at32_3k:.0} Hz) up to 3 kHz; {n64}/bay within {:.2} % (at {at64:.0} Hz) up to 3 kHz",
+                100.0 * e32,
+                100.0 * e32_3k,
+                100.0 * e64
+            );
+            assert!(
+                e32 < 0.02,
+                "{what}: {n32}/bay {:.2} % at {at32:.0} Hz",
+                100.0 * e32
+            );
+            assert!(
+                e64 < 0.02,
+                "{what}: {n64}/bay {:.2} % at {at64:.0} Hz",
+                100.0 * e64
+            );
         }
     }
 }

@@ -10,7 +10,7 @@ use crate::output::plot::{PlotSpec, Scale, Series, line_plot};
 use crate::output::tables::{RECEPTANCE_UNITS, receptance_rows};
 use crate::solve::receptance::{
     DEFAULT_TOLERANCE, Direction, LoadCase, Method, Position, Rails, Receptance, SweepOptions,
-    frequency_range, sweep,
+    default_rail_elements_per_bay, frequency_range, sweep,
 };
 use polars::prelude::DataFrame;
 use std::path::{Path, PathBuf};
@@ -31,7 +31,11 @@ pub struct ReceptanceArgs {
     /// Loaded rails: both (symmetric, the paper's case), left or right.
     #[arg(long, value_enum, default_value_t = Rails::Both)]
     pub rails: Rails,
-    /// TOML file overriding parameters (see `ballast params`).
+    /// TOML file overriding parameters (see `ballast params`). Unless it sets
+    /// `layout.rail_elements_per_bay`, the rail mesh follows the highest frequency and the
+    /// direction: 16 elements a bay up to 2.4 kHz vertically (600 Hz laterally), 32 up to
+    /// 2.5 kHz (2.3 kHz), 64 above, the smallest within 2 % of the converged receptance
+    /// (docs/model.md, "Rail mesh").
     #[arg(long)]
     pub params: Option<PathBuf>,
     /// Lowest frequency, Hz.
@@ -135,8 +139,19 @@ fn thread_pool(jobs: Option<usize>) -> Result<rayon::ThreadPool, CliError> {
 
 /// Runs `ballast receptance`.
 pub fn run_receptance(a: ReceptanceArgs) -> Result<(), CliError> {
-    let params = load_params(a.params.as_deref())?;
+    let mut params = load_params(a.params.as_deref())?;
     let freqs = frequencies(&a)?;
+    // The rail mesh follows the highest frequency unless the parameter file sets it (as
+    // in a receptance study; `default_rail_elements_per_bay`).
+    let mesh_set = match &a.params {
+        Some(path) => std::fs::read(path).is_ok_and(|b| {
+            crate::model::params_file::file_sets(&b, "layout.rail_elements_per_bay")
+        }),
+        None => false,
+    };
+    if !mesh_set {
+        params.layout.rail_elements_per_bay = default_rail_elements_per_bay(&freqs, &[a.direction]);
+    }
     let pool = thread_pool(a.jobs)?;
     let mut kinds = a.sleeper.clone();
     kinds.dedup();
@@ -172,8 +187,9 @@ pub fn run_receptance(a: ReceptanceArgs) -> Result<(), CliError> {
             .install(|| sweep(&model, &[load], &freqs, &opts))
             .map_err(|e| CliError::Failed(format!("{kind} sleepers: {e}")))?;
         eprintln!(
-            "{kind:>5} sleepers: {} DOF, {} frequencies in {:.1} s ({})",
+            "{kind:>5} sleepers: {} DOF ({} rail elements a bay), {} frequencies in {:.1} s ({})",
             model.ndof(),
+            params.layout.rail_elements_per_bay,
             freqs.len(),
             t0.elapsed().as_secs_f64(),
             describe_stats(&s.stats, a.tolerance)

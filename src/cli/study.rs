@@ -92,6 +92,27 @@ pub fn run_plan(a: PlanArgs) -> Result<(), CliError> {
         row.extend(c.varied.iter().map(|(_, v)| v.to_string()));
         println!("{}", row.join("\t"));
     }
+    // The rail mesh, which a case that does not set it derives from its frequencies or
+    // its irregularity (`layout.rail_elements_per_bay`): say what the cases got.
+    let mut meshes: Vec<(usize, usize)> = Vec::new();
+    for c in cases {
+        let n = c.params.layout.rail_elements_per_bay;
+        match meshes.iter_mut().find(|(m, _)| *m == n) {
+            Some((_, k)) => *k += 1,
+            None => meshes.push((n, 1)),
+        }
+    }
+    meshes.sort_unstable();
+    let meshes: Vec<String> = match meshes.as_slice() {
+        [(n, _)] => vec![format!("{n} (every case)")],
+        _ => meshes
+            .iter()
+            .map(|(n, k)| format!("{n} ({k} of {})", cases.len()))
+            .collect(),
+    };
+    if !cases.is_empty() {
+        println!("rail elements a bay: {}", meshes.join(", "));
+    }
     match study.kind {
         StudyKind::Receptance => {
             let rows = study.estimated_receptance_rows();

@@ -75,35 +75,33 @@ pub struct Layout {
     /// 0.6 m gives its 1080 Hz pinned-pinned frequency (PHYSICS.md §1).
     pub spacing: f64,
     /// Rail elements per sleeper bay (–), even and ≥ 2 so that the mid-span and the
-    /// over-sleeper points are nodes. Default 16 [measured]: 0.0375 m elements, the
-    /// smallest of 2, 4, 8, 16, 32 that keeps the vertical rail receptance within 2 % of
-    /// the converged (Richardson-extrapolated) one up to 2.4 kHz (the band of the
-    /// short-wave study), by the convergence study of docs/model.md ("Rail mesh";
-    /// `cargo run --release --example rail_mesh_convergence`). The error falls as h²
-    /// (×4 per halving). With 16, away from ±2 % of frequency around the pinned-pinned
-    /// peak (whose frequency is then 0.07 % high): vertically within 2 % from 1 Hz to
-    /// 2.4 kHz for every sleeper model (1.2 % at most to 2.6 kHz with rigid sleepers,
-    /// 2.7 kHz before it exceeds 2 %); laterally within 2 % only to 600 Hz (4 % near
-    /// 680 Hz over the sleeper, 5–6 % in 1–2 kHz, 13–21 % in 2–3 kHz: lateral bending
-    /// waves are shorter at the same frequency, I_z ≈ I_y/6).
-    /// Not met with 16 (nor with 32): the 2 % up to 3 kHz, because the second-order
-    /// pinned-pinned anti-resonance at 2.89 kHz sits 0.46 % high and the receptance next
-    /// to it differs by up to 25 % (and the lateral as above); by the measured order that
-    /// would take 64 elements per bay. In the time domain (the short-wave case, 200 km/h)
-    /// the maxima with 16 are within 2 % of 32 except Q (+2.5 to +3.3 %) and the
-    /// unfiltered rail acceleration at mid-span with rigid sleepers (+2.7 %); 4 (0.15 m,
-    /// the default before) is 4–17 % off in the rail and sleeper accelerations, 8 up to
-    /// 9 %. Over german-low alone, 16 gives the displacements, forces and low-pass values
-    /// within 1.1 % of 32 and the rigid model's unfiltered sleeper acceleration +3.8 %,
-    /// but its unfiltered rail accelerations are not mesh-converged even at 32 (they grow
-    /// with the mesh): use the 300 Hz low-pass values, converged within 0.2 % at 16.
-    /// At Δt = 1e-4 s Houbolt damps 2–3 kHz heavily (ξ = 0.17 at 2 kHz, 0.26 at 3 kHz),
-    /// so a finer mesh changes the time domain little above ~1 kHz unless Δt shrinks too
-    /// (docs/model.md). Cost against 4 (docs/performance.md): a time step 4.0× (rigid),
-    /// 2.8× (beam), 1.8× (solid); a receptance frequency 1.6× (rigid), 1.2× (beam), ~1×
-    /// (solid). A study that needs
-    /// no kHz accuracy may set 4 or 8 (e.g. the lateral sweeps in studies/, whose
-    /// lateral maxima move < 1 % between 4 and 32).
+    /// over-sleeper points are nodes. The default [measured] depends on the case, by the
+    /// convergence study of docs/model.md ("Rail mesh"; the error falls as h², ×4 per
+    /// halving); a value set in a manifest (or a `--params` file) is used as set:
+    /// - **receptance** cases: the smallest of 16, 32, 64 whose rail receptance is within
+    ///   2 % of the converged (Richardson-extrapolated) one up to the sweep's highest
+    ///   frequency, every sleeper model, mid-span and over the sleeper, ±2 % of frequency
+    ///   around the pinned-pinned peak left out: 16 (0.0375 m elements) up to 2.4 kHz
+    ///   vertically and 600 Hz laterally, 32 up to 2.5 kHz and 2.3 kHz, 64 above, which
+    ///   holds 2 % to 3 kHz in both directions
+    ///   (`crate::solve::receptance::default_rail_elements_per_bay`). The default sweep,
+    ///   1–3000 Hz, therefore gets 64.
+    /// - **time** cases: 16, or 32 when the irregularity excites above 600 Hz (speed over
+    ///   its shortest wavelength: the short-wave spectrum's 0.01 m at any speed above
+    ///   22 km/h; `crate::solve::time::options::default_rail_elements_per_bay`). Against 64
+    ///   at 200 km/h, 16 is within 2 % over german-low alone in every maximum but the
+    ///   unfiltered rail and sleeper vertical accelerations (the unfiltered rail
+    ///   accelerations converge with no mesh; use the 300 Hz low-pass values, within
+    ///   1.1 %); with short waves 16 is 2.0–2.7 % off in P and Q and 32 is within 2.0 %
+    ///   in every maximum. At Δt = 1e-4 s Houbolt damps 2–3 kHz heavily (ξ = 0.17 at
+    ///   2 kHz, 0.26 at 3 kHz), which is why 64 buys the time domain nothing.
+    /// - [`Layout::default`] (and so `ballast params`, and a model built from the
+    ///   defaults in code) holds 16.
+    ///
+    /// Cost (docs/performance.md): a time step with 16 costs 1.8–4.0× one with 4, a time
+    /// case with 32 2.0–2.6× one with 16; a receptance sweep with 64 1.4–1.7× (rigid,
+    /// beam) to ~1× (solid) one with 16. A study that needs no kHz accuracy may set 4 or 8 (e.g.
+    /// the lateral sweeps in studies/, whose lateral maxima move < 1 % between 4 and 32).
     pub rail_elements_per_bay: usize,
 }
 

@@ -81,6 +81,17 @@ pub fn parse_params_file(file: &str, bytes: &[u8]) -> Result<TrackParams, Vec<Pa
     Ok(params)
 }
 
+/// Whether the override file whose contents are `bytes` sets the parameter at the dotted
+/// `path` (e.g. `layout.rail_elements_per_bay`), for defaults that depend on whether the
+/// user chose a value. False for a file that does not parse (its errors are
+/// [`parse_params_file`]'s to report).
+pub fn file_sets(bytes: &[u8], path: &str) -> bool {
+    let Ok(text) = decode(bytes) else {
+        return false;
+    };
+    DeTable::parse(text.as_ref()).is_ok_and(|doc| value_offset(doc.get_ref(), path).is_some())
+}
+
 /// Byte offset of the value at dotted `path` in `table`, if the file sets it.
 fn value_offset(table: &DeTable<'_>, path: &str) -> Option<usize> {
     let mut table = table;

@@ -332,6 +332,7 @@ mod tests {
             path: "/abs/a/x.csv".into(),
             sha256: sha.into(),
             extent_m: Some((0.0, 100.0)),
+            shortest_wavelength_m: Some(0.5),
         };
         t.input_files = vec![file("00ff")];
         assert_eq!(

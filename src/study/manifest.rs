@@ -26,6 +26,10 @@ pub const MAX_NAME_LEN: usize = 64;
 /// Most errors reported at once (after that, the first ones are usually enough).
 const MAX_ERRORS: usize = 50;
 
+/// The path of the rail mesh, whose default a case derives from its frequencies (receptance)
+/// or its irregularity (time) when the manifest does not set it.
+pub(crate) const RAIL_MESH_PATH: &str = "layout.rail_elements_per_bay";
+
 /// One parameter set to one value.
 #[derive(Debug, Clone)]
 pub(crate) struct Setting {
@@ -752,13 +756,19 @@ pub(crate) fn expand(plan: &Plan) -> Result<Vec<Case>, ManifestError> {
             }
         };
         let Resolved {
-            params,
+            mut params,
             receptance,
             mut time,
             vehicle,
             contact,
         } = resolved;
         time.base_dir = Some(plan.base_dir.clone());
+        // A receptance case's rail mesh, unless set, follows its highest frequency (the
+        // default of 16 holds to 2.4 kHz vertically, 600 Hz laterally; see
+        // `crate::solve::receptance::default_rail_elements_per_bay`). Time cases: below.
+        if plan.kind == StudyKind::Receptance && !all().any(|o| o.path == RAIL_MESH_PATH) {
+            params.layout.rail_elements_per_bay = receptance.default_rail_elements_per_bay();
+        }
         let mut invalid: Vec<InvalidParam> = params.validate().err().unwrap_or_default();
         let mut input_files = Vec::new();
         match plan.kind {
@@ -811,6 +821,18 @@ pub(crate) fn expand(plan: &Plan) -> Result<Vec<Case>, ManifestError> {
                     }
                 }
             }
+        }
+        // A time case's rail mesh, unless set, follows the highest frequency its
+        // irregularity excites (16, or 32 for short waves; see
+        // `crate::solve::time::options::default_rail_elements_per_bay`).
+        if plan.kind == StudyKind::Time
+            && invalid.is_empty()
+            && !all().any(|o| o.path == RAIL_MESH_PATH)
+        {
+            params.layout.rail_elements_per_bay =
+                crate::solve::time::options::default_rail_elements_per_bay(
+                    super::excitation_frequency(&time, &input_files),
+                );
         }
         for ip in invalid {
             let set_by = all().rfind(|o| o.path == ip.path);
@@ -1002,7 +1024,7 @@ fn unused_track_parameter<'a>(
 
 /// Read and checked irregularity files, by (is a table, path): content hash and a
 /// measured profile's extent, or the error.
-type FileCache = HashMap<(bool, PathBuf), Result<(String, Option<(f64, f64)>), String>>;
+type FileCache = HashMap<(bool, PathBuf), Result<(String, Option<(f64, f64)>, f64), String>>;
 
 /// Read and checked profile files, by (is a wheel, path): content hash or the error.
 type ProfileCache = HashMap<(bool, PathBuf), Result<String, String>>;
@@ -1062,6 +1084,7 @@ fn profile_files(
                         sha256: sha256.clone(),
                         // A wheel or rail profile does not bound the run.
                         extent_m: None,
+                        shortest_wavelength_m: None,
                     });
                 }
             }
@@ -1098,20 +1121,20 @@ fn irregularity_files(
         let result = cache.entry((is_table, path.clone())).or_insert_with(|| {
             let bytes =
                 std::fs::read(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-            let extent = if is_table {
+            let (extent, shortest) = if is_table {
                 parse_table_csv(&path, &bytes[..])
-                    .map(|_| None)
+                    .map(|t| (None, t.band.min_wavelength_m))
                     .map_err(|e| e.to_string())?
             } else {
                 use crate::model::irregularity::Profile;
                 parse_measured_csv(&path, &bytes[..])
-                    .map(|m| Some(m.range()))
+                    .map(|m| (Some(m.range()), 2.0 * m.min_step()))
                     .map_err(|e| e.to_string())?
             };
-            Ok((sha256_hex(&bytes), extent))
+            Ok((sha256_hex(&bytes), extent, shortest))
         });
         match result {
-            Ok((sha256, extent)) => {
+            Ok((sha256, extent, shortest)) => {
                 let written = written.display().to_string();
                 if !out.iter().any(|f| f.written == written) {
                     out.push(InputFile {
@@ -1119,6 +1142,7 @@ fn irregularity_files(
                         path,
                         sha256: sha256.clone(),
                         extent_m: *extent,
+                        shortest_wavelength_m: Some(*shortest),
                     });
                 }
             }

@@ -296,6 +296,11 @@ pub struct InputFile {
     /// A measured profile's first and last distance, m (`None` for a spectrum table): the
     /// run over it takes its length by default.
     pub extent_m: Option<(f64, f64)>,
+    /// The shortest wavelength the file holds, m: a table's shortest tabulated one, twice a
+    /// measured profile's shortest sample step (its Nyquist wavelength). The default rail
+    /// mesh of a time case follows it ([`excitation_frequency`]). `None` for a wheel or
+    /// rail profile.
+    pub shortest_wavelength_m: Option<f64>,
 }
 
 /// One fully resolved case of a study.
@@ -333,6 +338,44 @@ pub struct Case {
     pub varied: Vec<(String, VariedValue)>,
     /// Where the case comes from.
     pub origin: CaseOrigin,
+}
+
+/// The highest frequency a time case's irregularity excites, Hz: `time.speed` (km/h) over
+/// the shortest wavelength of its terms (the long-wave spectra 1 m, the short-wave one
+/// 0.01 m: their synthesis bands; a table its shortest tabulated wavelength; a measured
+/// profile twice its shortest sample step), 0 for a smooth track. `files` are the
+/// case's input files (their `shortest_wavelength_m`); a table or profile missing from
+/// them does not count. Decides the case's default rail mesh
+/// ([`crate::solve::time::options::default_rail_elements_per_bay`]).
+pub fn excitation_frequency(time: &TimeOptions, files: &[InputFile]) -> f64 {
+    use crate::model::irregularity::spec::SpecTerm;
+    use crate::model::irregularity::spectrum::Band;
+    let Ok(Some(spec)) = options::parse_irregularity(&time.irregularity) else {
+        return 0.0;
+    };
+    let file = |p: &std::path::Path| {
+        let written = p.display().to_string();
+        files
+            .iter()
+            .find(|f| f.written == written)
+            .and_then(|f| f.shortest_wavelength_m)
+    };
+    let shortest = spec
+        .terms
+        .iter()
+        .filter_map(|t| match t {
+            SpecTerm::ShortWave { .. } => Some(Band::SHORT_WAVE.min_wavelength_m),
+            SpecTerm::Fra(_) | SpecTerm::German(_) | SpecTerm::ChinaHsr => {
+                Some(Band::LONG_WAVE.min_wavelength_m)
+            }
+            SpecTerm::Table(p) | SpecTerm::Measured(p) => file(p),
+        })
+        .fold(f64::INFINITY, f64::min);
+    if shortest.is_finite() && shortest > 0.0 {
+        time.speed / 3.6 / shortest
+    } else {
+        0.0
+    }
 }
 
 impl Case {
@@ -666,6 +709,17 @@ impl Study {
         out.push_str("[base]\n");
         for leaf in schema.leaves() {
             if on_axis(&leaf.path) || !paths::kinds_using(leaf.group()).contains(&p.kind) {
+                continue;
+            }
+            // A rail mesh the manifest leaves unset is each case's own, derived from its
+            // frequencies or irregularity: writing the default would fix it for all.
+            if leaf.path == manifest::RAIL_MESH_PATH && !p.base.iter().any(|s| s.path == leaf.path)
+            {
+                let _ = writeln!(
+                    out,
+                    "# {} is not set: each case's follows its frequencies or irregularity",
+                    q(&leaf.path)
+                );
                 continue;
             }
             let v = paths::get(&tree, &leaf.path).expect("every leaf resolves");

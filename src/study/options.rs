@@ -108,6 +108,13 @@ impl ReceptanceOptions {
             .collect()
     }
 
+    /// The rail mesh of a case that does not set `layout.rail_elements_per_bay`: from the
+    /// highest frequency and the directions asked for
+    /// ([`crate::solve::receptance::default_rail_elements_per_bay`]).
+    pub fn default_rail_elements_per_bay(&self) -> usize {
+        crate::solve::receptance::default_rail_elements_per_bay(&self.frequencies, &self.directions)
+    }
+
     /// The solver settings of the sweeps.
     pub fn sweep_options(&self) -> SweepOptions {
         SweepOptions {

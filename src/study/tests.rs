@@ -456,6 +456,8 @@ fn the_example_manifest_expands_to_the_three_sleeper_types() {
         let mut default = TrackParams::default();
         default.sleeper.kind = c.params.sleeper.kind;
         default.layout.sleepers = 40;
+        // 1–3000 Hz, vertical and lateral: the rail mesh that holds 2 % to 3 kHz.
+        default.layout.rail_elements_per_bay = 64;
         assert_eq!(c.params, default, "the default track, 40 sleepers long");
     }
     assert_eq!(s.varied_paths(), ["sleeper.kind"]);
@@ -466,7 +468,7 @@ fn tangential_support_is_a_manifest_choice_that_keeps_existing_ids() {
     use crate::model::params::TangentialSupport;
     // The option came after ids were stored: at its default it must give the pinned ids
     // (receptance_ids_did_not_change_with_time_studies), set it must give new ones.
-    let direct = "\"receptance.method\" = \"direct\"\n";
+    let direct = "\"receptance.method\" = \"direct\"\n\"layout.rail_elements_per_bay\" = 16\n";
     let bottom = study(&format!(
         "[base]\n\"ballast.tangential_support\" = \"bottom\"\n{direct}"
     ));
@@ -515,7 +517,16 @@ fn receptance_ids_did_not_change_with_time_studies() {
         ids(&study(&format!("[base]\n{old_mesh}"))),
         ["1c26ad2fbad47150"]
     );
+    // The default sweep (1–3000 Hz) now gets 64 rail elements a bay, so the default
+    // case's id is that of 16 set explicitly only when 16 is set.
+    let mesh16 = "\"layout.rail_elements_per_bay\" = 16\n";
     assert_eq!(
+        ids(&study(&format!(
+            "[base]\n{mesh16}\"receptance.method\" = \"direct\"\n"
+        ))),
+        [DEFAULT_RECEPTANCE_ID]
+    );
+    assert_ne!(
         ids(&study("[base]\n\"receptance.method\" = \"direct\"\n")),
         [DEFAULT_RECEPTANCE_ID]
     );
@@ -550,6 +561,61 @@ fn receptance_ids_did_not_change_with_time_studies() {
     assert_eq!(c.contact, ContactParams::default());
     assert!(c.input_files.is_empty());
     assert_eq!(c.estimated_time_output(), None);
+}
+
+/// The rail mesh of a case that does not set it: a receptance case's from its highest
+/// frequency and directions, a time case's from the highest frequency its irregularity
+/// excites; a value set anywhere (base, axis, `[[case]]`) wins.
+#[test]
+fn the_rail_mesh_default_follows_the_frequencies_unless_set() {
+    let mesh = |s: &Study| -> Vec<usize> {
+        s.cases()
+            .iter()
+            .map(|c| c.params.layout.rail_elements_per_bay)
+            .collect()
+    };
+    // Receptance: 16 to 2.4 kHz vertically and 600 Hz laterally, 32 to 2.5 / 2.3 kHz,
+    // 64 above; the default sweep is 1–3000 Hz.
+    assert_eq!(mesh(&study("")), [64]);
+    let f = |list: &str, dirs: &str| {
+        mesh(&study(&format!(
+            "[base]\n\"receptance.frequencies\" = {list}\n\"receptance.directions\" = {dirs}\n"
+        )))
+    };
+    assert_eq!(f("[10.0, 2400.0]", "[\"vertical\"]"), [16]);
+    assert_eq!(f("[10.0, 2500.0]", "[\"vertical\"]"), [32]);
+    assert_eq!(f("[10.0, 2600.0]", "[\"vertical\"]"), [64]);
+    assert_eq!(f("[10.0, 600.0]", "[\"lateral\"]"), [16]);
+    assert_eq!(f("[10.0, 2400.0]", "[\"vertical\", \"lateral\"]"), [64]);
+    assert_eq!(f("[10.0, 1000.0]", "[\"vertical\", \"lateral\"]"), [32]);
+    let s = study(
+        "[base]\n\"receptance.frequencies\" = [10.0, 100.0]\n\
+         [grid]\n\"receptance.directions\" = [\"vertical\", \"lateral\"]\n\
+         [[case]]\n\"layout.rail_elements_per_bay\" = 8\n\"receptance.frequencies\" = [3000.0]\n",
+    );
+    assert_eq!(mesh(&s), [16, 16, 8]);
+    assert_eq!(
+        mesh(&study("[base]\n\"layout.rail_elements_per_bay\" = 4\n")),
+        [4]
+    );
+    // Time: 16 up to 600 Hz of excitation (german-low at 200 km/h: 55.6 Hz), 32 above
+    // (short waves down to 0.01 m: 5.6 kHz); a smooth track keeps 16.
+    let t = time_study(
+        "[grid]\n\"time.irregularity\" = [\"german-low\", \"german-low+short-wave\", \"none\"]\n",
+    );
+    assert_eq!(mesh(&t), [16, 32, 16]);
+    let t = time_study(
+        "[base]\n\"time.irregularity\" = \"short-wave\"\n\"layout.rail_elements_per_bay\" = 8\n",
+    );
+    assert_eq!(mesh(&t), [8]);
+    // The excitation frequency itself: speed / shortest wavelength.
+    let c = &time_study("[base]\n\"time.irregularity\" = \"short-wave\"\n\"time.speed\" = 36.0\n")
+        .cases()[0];
+    assert!((excitation_frequency(&c.time, &c.input_files) - 1000.0).abs() < 1e-9);
+    assert_eq!(c.params.layout.rail_elements_per_bay, 32);
+    let c = &time_study("[base]\n\"time.irregularity\" = \"short-wave\"\n\"time.speed\" = 18.0\n")
+        .cases()[0];
+    assert_eq!(c.params.layout.rail_elements_per_bay, 16, "500 Hz");
 }
 
 #[test]

@@ -67,6 +67,18 @@ impl SampledProfile {
         })
     }
 
+    /// The shortest distance between neighbouring samples, m (infinite for one sample):
+    /// half the shortest wavelength the profile resolves.
+    pub fn min_step(&self) -> f64 {
+        if let Some((_, step)) = self.uniform {
+            return step;
+        }
+        self.distance
+            .windows(2)
+            .map(|w| w[1] - w[0])
+            .fold(f64::INFINITY, f64::min)
+    }
+
     /// A profile sampled at `origin + j·step`, j = 0 … n−1 (`step` > 0, n ≥ 1 equal
     /// lengths; checked with debug assertions).
     pub fn uniform(origin: f64, step: f64, values: [Vec<f64>; 4]) -> Self {

@@ -184,6 +184,63 @@ pub struct Probe {
     pub coeffs: Vec<(usize, f64)>,
 }
 
+/// The rail mesh (elements per sleeper bay) a receptance sweep gets when it does not set
+/// `layout.rail_elements_per_bay`: the smallest of 16, 32 and 64 whose rail receptance is
+/// within 2 % of the converged one up to the sweep's highest frequency in every direction
+/// it asks for, by the measured convergence tables of docs/model.md ("Rail mesh"; all
+/// three sleeper models, mid-span and over the sleeper, ±2 % of frequency around the
+/// pinned-pinned peak left out, the reference the Richardson extrapolation from n and 2n):
+///
+/// | mesh | vertical within 2 % up to | lateral within 2 % up to |
+/// |---|---|---|
+/// | 16 | 2.4 kHz | 600 Hz |
+/// | 32 | 2.5 kHz | 2.3 kHz |
+/// | 64 | 3 kHz (0.6–1.4 %) | 3 kHz (1.2–1.4 %) |
+///
+/// The limits are the measured ones rounded down (16: vertical 2.45–2.7 kHz by model and
+/// position, lateral 654 Hz over the sleeper; 32: laterally 2.36 kHz, vertically 2.7 kHz
+/// with rigid and beam sleepers but only 2.5 kHz with solid ones, whose own modes near
+/// 2.5 kHz make it 2.1 % off at 2.55 kHz over the sleeper). Above 3 kHz nothing was
+/// measured and 64 is kept (the error grows about as f², and falls as h²). Time cases
+/// follow their excitation instead
+/// ([`crate::solve::time::options::default_rail_elements_per_bay`]).
+/// The tests `receptance_rail_mesh_default_is_within_two_percent_up_to_its_frequency`
+/// (tests/track_verification.rs) check every row of the table.
+pub fn default_rail_elements_per_bay(frequencies: &[f64], directions: &[Direction]) -> usize {
+    let f_max = frequencies
+        .iter()
+        .copied()
+        .filter(|f| f.is_finite())
+        .fold(0.0_f64, f64::max);
+    directions
+        .iter()
+        .map(|d| {
+            let (to16, to32) = match d {
+                Direction::Vertical => (RAIL_MESH_16_VERTICAL, RAIL_MESH_32_VERTICAL),
+                Direction::Lateral => (RAIL_MESH_16_LATERAL, RAIL_MESH_32_LATERAL),
+            };
+            if f_max <= to16 {
+                16
+            } else if f_max <= to32 {
+                32
+            } else {
+                64
+            }
+        })
+        .max()
+        .unwrap_or(16)
+}
+
+/// Highest frequency (Hz) up to which 16 rail elements a bay keep the vertical rail
+/// receptance within 2 % (see [`default_rail_elements_per_bay`]).
+pub const RAIL_MESH_16_VERTICAL: f64 = 2400.0;
+/// The same, lateral.
+pub const RAIL_MESH_16_LATERAL: f64 = 600.0;
+/// The same for 32 elements a bay, vertical.
+pub const RAIL_MESH_32_VERTICAL: f64 = 2500.0;
+/// The same for 32 elements a bay, lateral.
+pub const RAIL_MESH_32_LATERAL: f64 = 2300.0;
+
 /// Receptance curves at the probes.
 #[derive(Debug, Clone)]
 pub struct Receptance {

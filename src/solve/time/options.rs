@@ -117,6 +117,33 @@ pub const MIN_LOWPASS: f64 = 20.0;
 /// resonance (~1 kHz) are not resolved.
 pub const MAX_TIME_STEP: f64 = 1e-3;
 
+/// Highest irregularity excitation frequency (speed / shortest wavelength, Hz) up to
+/// which a time case keeps the default 16 rail elements a bay; above it a case that does
+/// not set `layout.rail_elements_per_bay` gets 32 ([`default_rail_elements_per_bay`]).
+/// 600 Hz is where 16 stops holding the lateral rail receptance within 2 % (docs/model.md,
+/// "Rail mesh"; `crate::solve::receptance::RAIL_MESH_16_LATERAL`).
+pub const RAIL_MESH_16_EXCITATION: f64 = 600.0;
+
+/// The rail mesh (elements per sleeper bay) of a time case that does not set
+/// `layout.rail_elements_per_bay`, from the highest frequency its irregularity excites at
+/// its speed, `excitation_hz` = speed / shortest wavelength: 16 up to
+/// [`RAIL_MESH_16_EXCITATION`], 32 above. Measured (docs/model.md, "Rail mesh"; the
+/// short-wave and german-low cases of studies/rail-mesh-convergence.toml, 200 km/h,
+/// against 64): over german-low alone (1–120 m, 56 Hz) 16 is within 2 % in every maximum
+/// but the unfiltered rail accelerations (converged at no mesh; their 300 Hz low-pass
+/// values are, within 1.1 %) and the rigid model's unfiltered sleeper vertical
+/// acceleration (+4.1 %); with short waves (0.01 m, 5.6 kHz) 16 is 2.0–2.7 % off in P
+/// and Q and 32 within 2.0 % in every maximum. 64 is not chosen: at Δt = 1e-4 s Houbolt
+/// damps the band where 32 and 64 differ (ξ = 0.17 at 2 kHz, 0.26 at 3 kHz), and a step
+/// costs 1.5–2.2× that of 32 (docs/performance.md).
+pub fn default_rail_elements_per_bay(excitation_hz: f64) -> usize {
+    if excitation_hz <= RAIL_MESH_16_EXCITATION {
+        16
+    } else {
+        32
+    }
+}
+
 /// The `time.irregularity` value that means a smooth track (no irregularity).
 pub const SMOOTH: &str = "none";
 
