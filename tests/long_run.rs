@@ -12,7 +12,7 @@
 mod cli;
 
 use ballast::output::parquet::read_parquet;
-use polars::prelude::DataFrame;
+use polars::prelude::{DataFrame, SerReader};
 use std::io::Write;
 use std::path::Path;
 use std::process::{Command, Stdio};
@@ -139,12 +139,17 @@ fn a_measured_profile_runs_to_its_end_and_a_killed_case_resumes_to_the_same_byte
     assert!(logs[0].ends_with(".mcap"));
 
     // The same study killed while its case runs (the streamed log is half written), then
-    // resumed: the same tables and the same log, to the byte.
+    // resumed: the same tables and the same log, to the byte. Both these runs hand the
+    // envelope rows out every 16 sleepers (a real run every ENVELOPE_CHUNK = 1 024, ~610 m)
+    // and write them into the case's part while it runs, as a long run does; the
+    // uninterrupted run above kept them to the end: the tables must not tell the two apart.
+    let chunked = [("BALLAST_ENVELOPE_CHUNK", "16")];
     let killed = dir.path().join("killed");
     let mut child = Command::new(env!("CARGO_BIN_EXE_ballast"))
         .args(["run", m.to_str().unwrap(), "--out"])
         .arg(&killed)
         .arg("--quiet")
+        .envs(chunked)
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .spawn()
@@ -165,8 +170,25 @@ fn a_measured_profile_runs_to_its_end_and_a_killed_case_resumes_to_the_same_byte
         !killed.join("maxima.parquet").exists(),
         "killed too late: the case had finished"
     );
-    let o = cli::run(&m, &killed, &[], &[]);
+    let o = cli::run(&m, &killed, &[], &chunked);
     assert_eq!(o.status.code(), Some(0), "{}", cli::stderr(&o));
+    // No part file half written by the killed process is left.
+    let parts = files_in(&killed.join("parts/envelope"));
+    assert!(parts.iter().all(|f| !f.ends_with(".tmp")), "{parts:?}");
+    assert_eq!(parts.len(), 1, "{parts:?}");
+    // The chunked runs did hand the rows out: their part is written from the rows spilled
+    // while the case ran (one row group: fewer than 1 024) and then the rows still in the
+    // window at the end (another); the uninterrupted run's at once.
+    let row_groups = |out: &Path| {
+        let f = std::fs::File::open(out.join("parts/envelope").join(&parts[0])).unwrap();
+        polars::prelude::ParquetReader::new(f)
+            .get_metadata()
+            .unwrap()
+            .row_groups
+            .len()
+    };
+    assert_eq!(row_groups(&full), 1);
+    assert_eq!(row_groups(&killed), 2);
     for t in ["maxima", "psd", "envelope", "sections"] {
         let (a, b) = (
             std::fs::read(full.join(format!("{t}.parquet"))).unwrap(),

@@ -92,8 +92,9 @@ pub struct Layout {
     ///   at 200 km/h, 16 is within 2 % over german-low alone in every maximum but the
     ///   unfiltered rail and sleeper vertical accelerations (the unfiltered rail
     ///   accelerations converge with no mesh; use the 300 Hz low-pass values, within
-    ///   1.1 %); with short waves 16 is 2.0–2.7 % off in P and Q and 32 is within 2.0 %
-    ///   in every maximum. At Δt = 1e-4 s Houbolt damps 2–3 kHz heavily (ξ = 0.17 at
+    ///   1.1 %); with short waves 16 is 2.0–2.7 % off in P and Q and 32 is within 1.9 %
+    ///   in every maximum but the rigid model's unfiltered rail acceleration over the
+    ///   sleeper (−2.01 %). At Δt = 1e-4 s Houbolt damps 2–3 kHz heavily (ξ = 0.17 at
     ///   2 kHz, 0.26 at 3 kHz), which is why 64 buys the time domain nothing.
     /// - [`Layout::default`] (and so `ballast params`, and a model built from the
     ///   defaults in code) holds 16.

@@ -90,6 +90,206 @@ pub fn write_parquet(
     units: &[(&str, &str)],
     metadata: &[(&str, String)],
 ) -> Result<(), ParquetError> {
+    let polars_err = |error| ParquetError::Polars {
+        path: path.to_path_buf(),
+        error,
+    };
+    let kv = key_values(path, df, units, metadata)?;
+
+    let mut polars_failure = None;
+    write_atomic(path, |file| {
+        let mut w = OsErrorWriter {
+            inner: file,
+            os_error: None,
+        };
+        let r = new_writer(&mut w)
+            .with_key_value_metadata(Some(KeyValueMetadata::from_static(kv)))
+            .finish(df)
+            .map(drop);
+        match (r, w.os_error) {
+            (Ok(()), _) => Ok(()),
+            // The file system refused a write (a full disk): that error, with its errno,
+            // not polars' rewording of it as an encoding failure.
+            (Err(_), Some(code)) => Err(io::Error::from_raw_os_error(code)),
+            (Err(e), None) => {
+                let err = io::Error::other(e.to_string());
+                polars_failure = Some(e);
+                Err(err)
+            }
+        }
+    })
+    .map_err(|source| match polars_failure.take() {
+        Some(e) => polars_err(e),
+        None => ParquetError::Io {
+            path: path.to_path_buf(),
+            error: source,
+        },
+    })
+}
+
+/// A Parquet file written in batches of rows as they come, so that a table need never be
+/// whole in memory: into a hidden temporary file beside `path` (named as
+/// [`write_atomic`]'s are, so the runner's clean-up of interrupted writes covers it), renamed
+/// to `path` by [`PartWriter::finish`], deleted if dropped unfinished. The file's metadata
+/// (units) is [`write_parquet`]'s; every batch must have the columns of the frame it was
+/// created with.
+pub struct PartWriter {
+    path: PathBuf,
+    tmp: tempfile::NamedTempFile,
+    writer: polars::io::parquet::write::BatchedWriter<SharedErrFile>,
+    os_error: std::sync::Arc<std::sync::atomic::AtomicI32>,
+    rows: usize,
+}
+
+/// A file that remembers the first operating-system error of a write where its owner can
+/// read it ([`OsErrorWriter`] for a writer that polars keeps).
+struct SharedErrFile {
+    file: File,
+    os_error: std::sync::Arc<std::sync::atomic::AtomicI32>,
+}
+
+impl io::Write for SharedErrFile {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        let r = self.file.write(buf);
+        self.note(r)
+    }
+    fn flush(&mut self) -> io::Result<()> {
+        let r = self.file.flush();
+        self.note(r)
+    }
+}
+
+impl SharedErrFile {
+    fn note<T>(&self, r: io::Result<T>) -> io::Result<T> {
+        use std::sync::atomic::Ordering;
+        if let Err(e) = &r
+            && let Some(code) = e.raw_os_error()
+        {
+            let _ = self
+                .os_error
+                .compare_exchange(0, code, Ordering::SeqCst, Ordering::SeqCst);
+        }
+        r
+    }
+}
+
+impl PartWriter {
+    /// Starts `path`'s file for frames with the columns (and dtypes) of `like` (its rows
+    /// are not written), with the `units` and `metadata` of [`write_parquet`].
+    ///
+    /// # Errors
+    /// As [`write_parquet`].
+    pub fn create(
+        path: &Path,
+        like: &DataFrame,
+        units: &[(&str, &str)],
+        metadata: &[(&str, String)],
+    ) -> Result<Self, ParquetError> {
+        let io_err = |error| ParquetError::Io {
+            path: path.to_path_buf(),
+            error,
+        };
+        let kv = key_values(path, like, units, metadata)?;
+        let dir = match path.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p,
+            _ => Path::new("."),
+        };
+        std::fs::create_dir_all(dir).map_err(io_err)?;
+        let name = path.file_name().ok_or_else(|| {
+            io_err(io::Error::new(
+                io::ErrorKind::InvalidInput,
+                format!("not a file path: {}", path.display()),
+            ))
+        })?;
+        let tmp = crate::output::atomic::hidden_temp_file(dir, name).map_err(io_err)?;
+        let os_error = std::sync::Arc::new(std::sync::atomic::AtomicI32::new(0));
+        let file = SharedErrFile {
+            file: tmp.reopen().map_err(io_err)?,
+            os_error: os_error.clone(),
+        };
+        let writer = new_writer(file)
+            .with_key_value_metadata((!kv.is_empty()).then(|| KeyValueMetadata::from_static(kv)))
+            .batched(like.schema())
+            .map_err(|error| ParquetError::Polars {
+                path: path.to_path_buf(),
+                error,
+            })?;
+        Ok(PartWriter {
+            path: path.to_path_buf(),
+            tmp,
+            writer,
+            os_error,
+            rows: 0,
+        })
+    }
+
+    /// The error of a failed write: the file system's (a full disk), if it refused one.
+    fn failure(&self, error: PolarsError) -> ParquetError {
+        match self.os_error.load(std::sync::atomic::Ordering::SeqCst) {
+            0 => ParquetError::Polars {
+                path: self.path.clone(),
+                error,
+            },
+            code => ParquetError::Io {
+                path: self.path.clone(),
+                error: io::Error::from_raw_os_error(code),
+            },
+        }
+    }
+
+    /// Appends the rows of `df` (nothing for an empty frame).
+    ///
+    /// # Errors
+    /// Polars' or the file system's.
+    pub fn write(&mut self, df: &DataFrame) -> Result<(), ParquetError> {
+        if df.height() == 0 {
+            return Ok(());
+        }
+        self.rows += df.height();
+        self.writer.write_batch(df).map_err(|e| self.failure(e))
+    }
+
+    /// Rows written so far.
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+
+    /// Ends the file, syncs it and renames it to its path.
+    ///
+    /// # Errors
+    /// Polars' or the file system's; the temporary file is then deleted.
+    pub fn finish(self) -> Result<(), ParquetError> {
+        let io_err = |path: &Path, error| ParquetError::Io {
+            path: path.to_path_buf(),
+            error,
+        };
+        self.writer.finish().map_err(|e| self.failure(e))?;
+        self.tmp
+            .as_file()
+            .sync_all()
+            .map_err(|e| io_err(&self.path, e))?;
+        let path = self.path.clone();
+        self.tmp
+            .persist(&path)
+            .map_err(|e| io_err(&path, e.error))?;
+        if let Some(dir) = path.parent()
+            && let Ok(d) = File::open(dir)
+        {
+            let _ = d.sync_all();
+        }
+        Ok(())
+    }
+}
+
+/// The file's key-value metadata for `df`'s columns: the units (as the `units` JSON
+/// object and, in the Arrow schema, as each field's `unit`) and `metadata`, checked as
+/// [`write_parquet`] documents.
+fn key_values(
+    path: &Path,
+    df: &DataFrame,
+    units: &[(&str, &str)],
+    metadata: &[(&str, String)],
+) -> Result<Vec<(String, String)>, ParquetError> {
     let invalid = |message: String| ParquetError::Metadata {
         path: path.to_path_buf(),
         message,
@@ -147,35 +347,7 @@ pub fn write_parquet(
         }
     }
 
-    let mut polars_failure = None;
-    write_atomic(path, |file| {
-        let mut w = OsErrorWriter {
-            inner: file,
-            os_error: None,
-        };
-        let r = new_writer(&mut w)
-            .with_key_value_metadata(Some(KeyValueMetadata::from_static(kv)))
-            .finish(df)
-            .map(drop);
-        match (r, w.os_error) {
-            (Ok(()), _) => Ok(()),
-            // The file system refused a write (a full disk): that error, with its errno,
-            // not polars' rewording of it as an encoding failure.
-            (Err(_), Some(code)) => Err(io::Error::from_raw_os_error(code)),
-            (Err(e), None) => {
-                let err = io::Error::other(e.to_string());
-                polars_failure = Some(e);
-                Err(err)
-            }
-        }
-    })
-    .map_err(|source| match polars_failure.take() {
-        Some(e) => polars_err(e),
-        None => ParquetError::Io {
-            path: path.to_path_buf(),
-            error: source,
-        },
-    })
+    Ok(kv)
 }
 
 /// Passes writes through to `inner`, remembering the first operating-system error (polars
@@ -245,6 +417,37 @@ pub fn read_parquet(path: &Path) -> Result<DataFrame, ParquetError> {
         path: path.to_path_buf(),
         error,
     })
+}
+
+/// Reads the Parquet file at `path` in slices of at most `rows` rows, in order, handing
+/// each to `f`: a file need not be whole in memory (the runner merges long runs' parts so).
+///
+/// # Errors
+/// As for [`read_parquet`], or `f`'s.
+pub fn read_parquet_slices<E: From<ParquetError>>(
+    path: &Path,
+    rows: usize,
+    mut f: impl FnMut(DataFrame) -> Result<(), E>,
+) -> Result<(), E> {
+    let polars_err = |error| ParquetError::Polars {
+        path: path.to_path_buf(),
+        error,
+    };
+    let total = open(path)?.get_metadata().map_err(polars_err)?.num_rows;
+    let rows = rows.max(1);
+    let mut offset = 0;
+    loop {
+        let len = rows.min(total - offset);
+        let df = open(path)?
+            .with_slice(Some((offset, len)))
+            .finish()
+            .map_err(polars_err)?;
+        f(df)?;
+        offset += len;
+        if offset >= total {
+            return Ok(());
+        }
+    }
 }
 
 /// Reads the key-value file metadata of the Parquet file at `path` (only the footer is read).

@@ -5,7 +5,7 @@
 use crate::output::mcap_log::{LogError, McapLog, SignalGroup};
 use crate::output::tables::TableError;
 use crate::solve::time::TimeResult;
-use crate::solve::time::envelope::track_columns;
+use crate::solve::time::envelope::{EnvelopeRow, track_columns};
 use crate::solve::time::sections::section_signals;
 use crate::solve::time::signals::{Group, Quantity, output_signals};
 use polars::prelude::{Column, DataFrame};
@@ -213,9 +213,17 @@ pub fn envelope_units() -> &'static [(&'static str, &'static str)] {
     &U
 }
 
-/// The case's rows of `envelope.parquet`: one per sleeper passed, in track order.
+/// The case's rows of `envelope.parquet`: one per sleeper passed, in track order (those
+/// still in the result: see [`envelope_frame`] for rows handed out while the case ran).
 pub fn envelope_rows(case_id: &str, r: &TimeResult) -> Result<DataFrame, TableError> {
-    let rows = &r.envelope;
+    envelope_frame(case_id, &r.envelope)
+}
+
+/// `rows` of case `case_id` as rows of `envelope.parquet`.
+///
+/// # Errors
+/// [`TableError::NonFinite`] naming the first non-finite value.
+pub fn envelope_frame(case_id: &str, rows: &[EnvelopeRow]) -> Result<DataFrame, TableError> {
     let n = rows.len();
     let mut cols = vec![
         Column::new("case_id".into(), vec![case_id; n]),

@@ -74,6 +74,9 @@ pub type Units = &'static [(&'static str, &'static str)];
 pub struct CaseOutput {
     /// (table name, rows, units) triples.
     pub tables: Vec<(&'static str, DataFrame, Units)>,
+    /// Tables whose part the case wrote itself while it ran (a long time case's envelope),
+    /// already in place.
+    pub written: Vec<&'static str>,
 }
 
 /// Why a case failed.
@@ -265,15 +268,118 @@ pub fn execute_receptance_batch(
         });
         outs[i] = Some(df.map(|df| CaseOutput {
             tables: vec![("receptance", df, RECEPTANCE_UNITS)],
+            written: Vec::new(),
         }));
     }
     (outs.into_iter().map(|o| o.expect("set")).collect(), stats)
 }
 
-/// The observer of a time case: the streamed MCAP log (if any) and the progress.
+/// The observer of a time case: the streamed MCAP log (if any), the progress, and the
+/// envelope rows closed while the case runs, written into its part file as they come (a
+/// long run holds none of them; see [`Observer::envelope`]).
 struct CaseObserver<'a> {
     log: Option<time_tables::StreamingLog>,
     progress: Progress<'a>,
+    envelope: EnvelopePart<'a>,
+}
+
+/// The envelope rows a time case handed out while it ran ([`Observer::envelope`]): spilled,
+/// bit for bit, to a hidden temporary file in `parts/envelope/` (named for the case, so
+/// that the runner's clean-up of interrupted writes removes it), and turned into the
+/// case's part a chunk at a time when its results are complete ([`time_output`]). A plain
+/// file rather than Parquet while the case runs: nothing of polars' (its pools and
+/// encoders) is held beside the track model, and a row costs its 236 bytes on disk only.
+struct EnvelopePart<'a> {
+    case_id: &'a str,
+    dir: std::path::PathBuf,
+    spill: Option<(tempfile::NamedTempFile, std::io::BufWriter<std::fs::File>)>,
+}
+
+impl<'a> EnvelopePart<'a> {
+    fn new(case: &'a Case, out: &Path) -> Self {
+        EnvelopePart {
+            case_id: &case.id,
+            dir: super::parts_dir(out, "envelope"),
+            spill: None,
+        }
+    }
+
+    /// Appends `rows` to the spill file (created with the first).
+    fn write(&mut self, rows: &[crate::solve::time::envelope::EnvelopeRow]) -> Result<(), String> {
+        let fail = |e: std::io::Error| {
+            format!(
+                "spilling the envelope to {}: {}",
+                self.dir.display(),
+                crate::output::errno::describe(&e)
+            )
+        };
+        if self.spill.is_none() {
+            std::fs::create_dir_all(&self.dir).map_err(fail)?;
+            let name = format!("{}.rows", self.case_id);
+            let tmp =
+                crate::output::atomic::hidden_temp_file(&self.dir, name.as_ref()).map_err(fail)?;
+            let file = tmp.reopen().map_err(fail)?;
+            self.spill = Some((tmp, std::io::BufWriter::new(file)));
+        }
+        let (_, w) = self.spill.as_mut().expect("created");
+        for r in rows {
+            r.write_to(w).map_err(fail)?;
+        }
+        Ok(())
+    }
+
+    /// Writes the case's part: the spilled rows, `ENVELOPE_CHUNK` at a time, then `rest`
+    /// (the rows still in the result). `Ok(false)` if nothing was spilled (the part is
+    /// then written as the other tables are).
+    fn finish(self, path: &Path, rest: &DataFrame) -> Result<bool, CaseError> {
+        use std::io::{Seek, Write};
+        let Some((tmp, mut w)) = self.spill else {
+            return Ok(false);
+        };
+        let io = |e: std::io::Error| {
+            CaseError::Solve(format!(
+                "writing the envelope: {}",
+                crate::output::errno::describe(&e)
+            ))
+        };
+        let pq = |e: crate::output::parquet::ParquetError| {
+            CaseError::Solve(format!("writing the envelope: {e}"))
+        };
+        w.flush().map_err(io)?;
+        drop(w);
+        let mut file = tmp.reopen().map_err(io)?;
+        file.rewind().map_err(io)?;
+        let mut rd = std::io::BufReader::new(file);
+        let mut part = crate::output::parquet::PartWriter::create(
+            path,
+            rest,
+            time_tables::envelope_units(),
+            &[],
+        )
+        .map_err(pq)?;
+        let mut chunk = Vec::with_capacity(crate::solve::time::ENVELOPE_CHUNK);
+        loop {
+            let row = crate::solve::time::envelope::EnvelopeRow::read_from(&mut rd).map_err(io)?;
+            let end = row.is_none();
+            chunk.extend(row);
+            if chunk.len() == crate::solve::time::ENVELOPE_CHUNK || (end && !chunk.is_empty()) {
+                let df =
+                    time_tables::envelope_frame(self.case_id, &chunk).map_err(|e| match e {
+                        crate::output::tables::TableError::NonFinite(m) => CaseError::NonFinite(m),
+                        other => CaseError::Solve(other.to_string()),
+                    })?;
+                part.write(&df).map_err(pq)?;
+                chunk.clear();
+            }
+            if end {
+                break;
+            }
+        }
+        part.write(rest).map_err(pq)?;
+        part.finish().map_err(pq)?;
+        // `tmp` (the spill) is deleted when dropped.
+        Ok(true)
+    }
 }
 
 impl Observer for CaseObserver<'_> {
@@ -288,6 +394,27 @@ impl Observer for CaseObserver<'_> {
 
     fn progress(&mut self, travelled: f64, distance: f64) {
         (self.progress)(travelled, distance);
+    }
+
+    fn envelope(
+        &mut self,
+        rows: &mut Vec<crate::solve::time::envelope::EnvelopeRow>,
+    ) -> Result<(), String> {
+        self.envelope.write(rows)?;
+        rows.clear();
+        Ok(())
+    }
+
+    /// [`crate::solve::time::ENVELOPE_CHUNK`], or `BALLAST_ENVELOPE_CHUNK` rows (for the
+    /// tests, whose runs are far shorter than a chunk).
+    fn envelope_chunk(&self) -> usize {
+        static CHUNK: LazyLock<usize> = LazyLock::new(|| {
+            std::env::var("BALLAST_ENVELOPE_CHUNK")
+                .ok()
+                .and_then(|v| v.parse().ok())
+                .unwrap_or(crate::solve::time::ENVELOPE_CHUNK)
+        });
+        *CHUNK
     }
 }
 
@@ -356,6 +483,7 @@ fn time_output(
     out: &Path,
     r: Result<crate::solve::time::TimeResult, crate::solve::time::TimeError>,
     log: Option<time_tables::StreamingLog>,
+    envelope: EnvelopePart<'_>,
     fault: Option<Fault>,
 ) -> Result<CaseOutput, CaseError> {
     let (mut r, log) = match (r, log) {
@@ -387,22 +515,29 @@ fn time_output(
     // unfinished log removes its temporary file).
     let maxima = time_tables::maxima_row(&case.id, &r).map_err(non_finite)?;
     let psd = time_tables::psd_rows(&case.id, &r).map_err(non_finite)?;
-    let envelope = time_tables::envelope_rows(&case.id, &r).map_err(non_finite)?;
+    let rest = time_tables::envelope_rows(&case.id, &r).map_err(non_finite)?;
     let sections = time_tables::section_rows(&case.id, &r).map_err(non_finite)?;
+    // The envelope: the rows still in the result after those written while the case ran,
+    // or, if none were, the whole table as the other tables are written.
+    let mut tables = vec![
+        ("maxima", maxima, time_tables::maxima_units()),
+        ("psd", psd, time_tables::PSD_UNITS),
+    ];
+    let mut written = Vec::new();
+    let part = super::parts_dir(out, "envelope").join(format!("{}.parquet", case.id));
+    if envelope.finish(&part, &rest)? {
+        written.push("envelope");
+    } else {
+        tables.push(("envelope", rest, time_tables::envelope_units()));
+    }
+    tables.push(("sections", sections, time_tables::SECTIONS_UNITS));
     if let Some(log) = log {
         log.finish()
             .map_err(|e| CaseError::Solve(format!("writing the log: {e}")))?;
     }
     // A failed attempt's log is out of date now.
     let _ = std::fs::remove_file(failed_log_path(out, &case.id));
-    Ok(CaseOutput {
-        tables: vec![
-            ("maxima", maxima, time_tables::maxima_units()),
-            ("psd", psd, time_tables::PSD_UNITS),
-            ("envelope", envelope, time_tables::envelope_units()),
-            ("sections", sections, time_tables::SECTIONS_UNITS),
-        ],
-    })
+    Ok(CaseOutput { tables, written })
 }
 
 fn execute_time(
@@ -413,7 +548,11 @@ fn execute_time(
 ) -> Result<CaseOutput, CaseError> {
     let log = open_log(case, out)?;
     let opts = time_options(case, fault);
-    let mut observer = CaseObserver { log, progress };
+    let mut observer = CaseObserver {
+        log,
+        progress,
+        envelope: EnvelopePart::new(case, out),
+    };
     let r = simulate_with(
         &TimeInput {
             track: &case.params,
@@ -424,7 +563,7 @@ fn execute_time(
         },
         &mut observer,
     );
-    time_output(case, out, r, observer.log.take(), fault)
+    time_output(case, out, r, observer.log.take(), observer.envelope, fault)
 }
 
 /// One member's outcome in a batch: its output, or its error, or the message of its
@@ -508,6 +647,7 @@ fn execute_time_batch(
                 observers.push(CaseObserver {
                     log,
                     progress: progress[i],
+                    envelope: EnvelopePart::new(case, out),
                 });
             }
             Ok(Err(e)) => outcomes[i] = Some(Ok(Err(e))),
@@ -547,10 +687,10 @@ fn execute_time_batch(
                 .collect();
         }
     };
-    for ((&i, r), mut o) in starting.iter().zip(results).zip(observers) {
-        let log = o.log.take();
+    for ((&i, r), o) in starting.iter().zip(results).zip(observers) {
+        let CaseObserver { log, envelope, .. } = o;
         outcomes[i] = Some(catch_unwind(AssertUnwindSafe(|| {
-            time_output(cases[i], out, r, log, faults[i])
+            time_output(cases[i], out, r, log, envelope, faults[i])
         })));
     }
     outcomes

@@ -41,13 +41,12 @@ pub mod shard;
 pub use progress::describe;
 
 use crate::output::atomic::write_bytes_atomic;
-use crate::output::parquet::{read_parquet, write_parquet};
+use crate::output::parquet::{PartWriter, read_parquet_slices, write_parquet};
 use crate::study::{Case, Study, VariedValue};
 use case::{CaseOutput, execute};
 use polars::prelude::{Column, DataFrame};
 use serde::{Deserialize, Serialize};
 pub use shard::Shard;
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -353,6 +352,9 @@ fn write_case_output(out: &Path, case: &Case, output: CaseOutput) -> Result<Vec<
         write_parquet(&path, &mut df, units, &[]).map_err(|e| e.to_string())?;
         tables.push(table.to_string());
     }
+    tables.extend(output.written.iter().map(|t| t.to_string()));
+    // In the order of the table list, wherever each part was written.
+    tables.sort_by_key(|t| case::TABLES.iter().position(|d| d.name == t.as_str()));
     Ok(tables)
 }
 
@@ -1047,41 +1049,43 @@ fn write_tables(
     }
     write_parquet(&at.file(out, "cases", "parquet"), &mut df, &units, &meta)
         .map_err(|e| fail(e.to_string()))?;
-    // Result tables: the parts of ok cases, in case order.
-    let mut by_table: BTreeMap<String, Vec<DataFrame>> = BTreeMap::new();
-    for (c, r) in cases.iter().zip(records) {
-        let Some(r) = r.as_ref().filter(|r| r.status == Status::Ok) else {
-            continue;
-        };
-        for t in &r.tables {
-            let part = parts_dir(out, t).join(format!("{}.parquet", c.id));
-            let df = read_parquet(&part).map_err(|e| fail(e.to_string()))?;
-            by_table.entry(t.clone()).or_default().push(df);
-        }
-    }
+    // Result tables: the parts of ok cases, in case order, read and written one part at a
+    // time (a table is never whole in memory: a long run's envelope is 1 667 rows a km).
     for table in case::TABLES.iter() {
-        let frames = by_table.remove(table.name).unwrap_or_default();
-        let mut df = match frames.split_first() {
-            None => (table.empty)(),
-            Some((first, rest)) => {
-                let mut df = first.clone();
-                for f in rest {
-                    df.vstack_mut(f).map_err(|e| fail(e.to_string()))?;
+        let parts: Vec<PathBuf> = cases
+            .iter()
+            .zip(records)
+            .filter_map(|(c, r)| {
+                r.as_ref()
+                    .filter(|r| r.status == Status::Ok && r.tables.iter().any(|t| t == table.name))
+                    .map(|_| parts_dir(out, table.name).join(format!("{}.parquet", c.id)))
+            })
+            .collect();
+        let path = at.file(out, table.name, "parquet");
+        let mut writer: Option<PartWriter> = None;
+        for part in &parts {
+            // A slice of rows at a time (one row group each: a part streamed in chunks
+            // reads back in several chunks).
+            let slices = read_parquet_slices(part, crate::solve::time::ENVELOPE_CHUNK, |mut df| {
+                df.rechunk_mut();
+                if writer.is_none() {
+                    writer = Some(PartWriter::create(&path, &df, table.units, &meta)?);
                 }
-                df
-            }
-        };
-        if df.height() == 0 && frames_absent(study, table.name) {
-            continue;
+                writer.as_mut().expect("started").write(&df)
+            });
+            slices.map_err(|e: crate::output::parquet::ParquetError| fail(e.to_string()))?;
         }
-        df.align_chunks();
-        write_parquet(
-            &at.file(out, table.name, "parquet"),
-            &mut df,
-            table.units,
-            &meta,
-        )
-        .map_err(|e| fail(e.to_string()))?;
+        match writer {
+            Some(w) if w.rows() > 0 => w.finish().map_err(|e| fail(e.to_string()))?,
+            _ => {
+                if frames_absent(study, table.name) {
+                    continue;
+                }
+                let mut df = (table.empty)();
+                write_parquet(&path, &mut df, table.units, &meta)
+                    .map_err(|e| fail(e.to_string()))?;
+            }
+        }
     }
     Ok(())
 }

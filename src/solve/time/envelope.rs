@@ -96,6 +96,66 @@ pub struct EnvelopeRow {
     pub q_max: f64,
 }
 
+impl EnvelopeRow {
+    /// Bytes of a row in [`Self::write_to`]'s form.
+    pub const BYTES: usize = 8 + 8 + 4 + 8 * TRACK_COLUMNS + 3 * 8;
+
+    /// Writes the row as fixed-size little-endian fields (exact: the bits of every value),
+    /// for a spill file that [`Self::read_from`] reads back.
+    ///
+    /// # Errors
+    /// The writer's.
+    pub fn write_to(&self, w: &mut impl std::io::Write) -> std::io::Result<()> {
+        w.write_all(&self.sleeper.to_le_bytes())?;
+        w.write_all(&self.x_m.to_le_bytes())?;
+        w.write_all(&self.wheels.to_le_bytes())?;
+        for v in &self.track {
+            w.write_all(&v.to_le_bytes())?;
+        }
+        for v in [self.p_max, self.p_min, self.q_max] {
+            w.write_all(&v.to_le_bytes())?;
+        }
+        Ok(())
+    }
+
+    /// The next row written by [`Self::write_to`], or `None` at the end of the input.
+    ///
+    /// # Errors
+    /// The reader's; [`std::io::ErrorKind::UnexpectedEof`] for a truncated row.
+    pub fn read_from(r: &mut impl std::io::Read) -> std::io::Result<Option<Self>> {
+        let mut b = [0u8; Self::BYTES];
+        let mut got = 0;
+        while got < b.len() {
+            match r.read(&mut b[got..])? {
+                0 if got == 0 => return Ok(None),
+                0 => return Err(std::io::ErrorKind::UnexpectedEof.into()),
+                n => got += n,
+            }
+        }
+        let mut at = 0;
+        let mut take = |n: usize| {
+            let s = &b[at..at + n];
+            at += n;
+            s
+        };
+        let f = |s: &[u8]| f64::from_le_bytes(s.try_into().expect("8 bytes"));
+        let sleeper = i64::from_le_bytes(take(8).try_into().expect("8 bytes"));
+        let x_m = f(take(8));
+        let wheels = u32::from_le_bytes(take(4).try_into().expect("4 bytes"));
+        let track = std::array::from_fn(|_| f(take(8)));
+        let (p_max, p_min, q_max) = (f(take(8)), f(take(8)), f(take(8)));
+        Ok(Some(EnvelopeRow {
+            sleeper,
+            x_m,
+            wheels,
+            track,
+            p_max,
+            p_min,
+            q_max,
+        }))
+    }
+}
+
 /// The DOF combinations of the tracked points of any sleeper: sleeper-local DOF offsets
 /// and weights (the sleeper's first DOF is added at use), and the rail node offsets.
 #[derive(Debug, Clone)]
@@ -397,5 +457,56 @@ impl Envelope {
             self.close(si);
         }
         self.rows.sort_by_key(|r| r.sleeper);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The spill form gives back every row to the bit (signed zeros, subnormals, the
+    /// extremes) and refuses a truncated one.
+    #[test]
+    fn rows_round_trip_through_the_spill_form_to_the_bit() {
+        let rows: Vec<EnvelopeRow> = (0..3)
+            .map(|k| EnvelopeRow {
+                sleeper: -5 + 7 * k,
+                x_m: 0.6 * k as f64 - 3.0,
+                wheels: 8 - k as u32,
+                track: std::array::from_fn(|j| match j % 4 {
+                    0 => -0.0,
+                    1 => f64::MIN_POSITIVE / 3.0,
+                    2 => f64::MAX,
+                    _ => (j as f64 + 0.1) * (k as f64 + 1.0),
+                }),
+                p_max: 1.5e5 + k as f64,
+                p_min: -2.5,
+                q_max: 4.25e4,
+            })
+            .collect();
+        let mut buf = Vec::new();
+        for r in &rows {
+            r.write_to(&mut buf).unwrap();
+        }
+        assert_eq!(buf.len(), rows.len() * EnvelopeRow::BYTES);
+        let mut rd = &buf[..];
+        let mut back = Vec::new();
+        while let Some(r) = EnvelopeRow::read_from(&mut rd).unwrap() {
+            back.push(r);
+        }
+        assert_eq!(back.len(), rows.len());
+        for (a, b) in rows.iter().zip(&back) {
+            assert_eq!(a.sleeper, b.sleeper);
+            assert_eq!(a.wheels, b.wheels);
+            let bits = |r: &EnvelopeRow| {
+                let mut v: Vec<u64> = r.track.iter().map(|x| x.to_bits()).collect();
+                v.extend([r.x_m, r.p_max, r.p_min, r.q_max].map(f64::to_bits));
+                v
+            };
+            assert_eq!(bits(a), bits(b));
+        }
+        let mut cut = &buf[..EnvelopeRow::BYTES + 5];
+        assert!(EnvelopeRow::read_from(&mut cut).unwrap().is_some());
+        assert!(EnvelopeRow::read_from(&mut cut).is_err());
     }
 }

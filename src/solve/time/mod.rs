@@ -166,10 +166,35 @@ pub trait Observer {
     fn progress(&mut self, travelled: f64, distance: f64) {
         let _ = (travelled, distance);
     }
+
+    /// Rows of the envelope closed so far (sleepers the vehicle has left, in track order),
+    /// offered every [`ENVELOPE_CHUNK`] rows while the case runs. An observer that stores
+    /// them elsewhere (the runner writes them into the case's part file) takes them out of
+    /// `rows`, so that a long run does not hold them; those left are in
+    /// [`TimeResult::envelope`] with the rest, after them in track order. The default
+    /// leaves them.
+    ///
+    /// # Errors
+    /// A message; the run stops with [`TimeError::Observer`].
+    fn envelope(&mut self, rows: &mut Vec<envelope::EnvelopeRow>) -> Result<(), String> {
+        let _ = rows;
+        Ok(())
+    }
+
+    /// How many closed envelope rows to gather before offering them to
+    /// [`Self::envelope`]. Default [`ENVELOPE_CHUNK`].
+    fn envelope_chunk(&self) -> usize {
+        ENVELOPE_CHUNK
+    }
 }
 
 /// Steps between two [`Observer::progress`] calls.
 pub const PROGRESS_STEPS: usize = 1000;
+
+/// Envelope rows gathered before they are offered to [`Observer::envelope`]: 1 024 rows
+/// (~0.25 MB, ~610 m of track at 0.6 m sleeper spacing), so that a run of a kilometre
+/// already holds no more than that.
+pub const ENVELOPE_CHUNK: usize = 1024;
 
 /// An observer that watches nothing.
 pub struct NoObserver;
@@ -670,6 +695,11 @@ impl<'a> CaseRun<'a> {
                 self.win.first + self.plan.sleepers as i64 - 1,
                 step,
             );
+        }
+        if self.env.rows.len() >= self.observer.envelope_chunk().max(1) {
+            self.observer
+                .envelope(&mut self.env.rows)
+                .map_err(TimeError::Observer)?;
         }
         // (2) Contact points (window-relative), irregularity (absolute).
         self.xs = self.positions(step);

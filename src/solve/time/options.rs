@@ -133,7 +133,9 @@ pub const RAIL_MESH_16_EXCITATION: f64 = 600.0;
 /// but the unfiltered rail accelerations (converged at no mesh; their 300 Hz low-pass
 /// values are, within 1.1 %) and the rigid model's unfiltered sleeper vertical
 /// acceleration (+4.1 %); with short waves (0.01 m, 5.6 kHz) 16 is 2.0–2.7 % off in P
-/// and Q and 32 within 2.0 % in every maximum. 64 is not chosen: at Δt = 1e-4 s Houbolt
+/// and Q and 32 within 1.9 % in every maximum but the rigid model's unfiltered rail
+/// acceleration over the sleeper (−2.01 %; a quantity that converges erratically, −2.3 %
+/// with 16). 64 is not chosen: at Δt = 1e-4 s Houbolt
 /// damps the band where 32 and 64 differ (ξ = 0.17 at 2 kHz, 0.26 at 3 kHz), and a step
 /// costs 1.5–2.2× that of 32 (docs/performance.md).
 pub fn default_rail_elements_per_bay(excitation_hz: f64) -> usize {
