@@ -98,15 +98,12 @@ pub fn write_parquet(
 
     let mut polars_failure = None;
     write_atomic(path, |file| {
-        let mut w = OsErrorWriter {
-            inner: file,
-            os_error: None,
-        };
+        let mut w = OsErrorWriter::new(file);
         let r = new_writer(&mut w)
             .with_key_value_metadata(Some(KeyValueMetadata::from_static(kv)))
             .finish(df)
             .map(drop);
-        match (r, w.os_error) {
+        match (r, w.os_error()) {
             (Ok(()), _) => Ok(()),
             // The file system refused a write (a full disk): that error, with its errno,
             // not polars' rewording of it as an encoding failure.
@@ -136,41 +133,9 @@ pub fn write_parquet(
 pub struct PartWriter {
     path: PathBuf,
     tmp: tempfile::NamedTempFile,
-    writer: polars::io::parquet::write::BatchedWriter<SharedErrFile>,
+    writer: polars::io::parquet::write::BatchedWriter<OsErrorWriter<File>>,
     os_error: std::sync::Arc<std::sync::atomic::AtomicI32>,
     rows: usize,
-}
-
-/// A file that remembers the first operating-system error of a write where its owner can
-/// read it ([`OsErrorWriter`] for a writer that polars keeps).
-struct SharedErrFile {
-    file: File,
-    os_error: std::sync::Arc<std::sync::atomic::AtomicI32>,
-}
-
-impl io::Write for SharedErrFile {
-    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
-        let r = self.file.write(buf);
-        self.note(r)
-    }
-    fn flush(&mut self) -> io::Result<()> {
-        let r = self.file.flush();
-        self.note(r)
-    }
-}
-
-impl SharedErrFile {
-    fn note<T>(&self, r: io::Result<T>) -> io::Result<T> {
-        use std::sync::atomic::Ordering;
-        if let Err(e) = &r
-            && let Some(code) = e.raw_os_error()
-        {
-            let _ = self
-                .os_error
-                .compare_exchange(0, code, Ordering::SeqCst, Ordering::SeqCst);
-        }
-        r
-    }
 }
 
 impl PartWriter {
@@ -202,11 +167,8 @@ impl PartWriter {
             ))
         })?;
         let tmp = crate::output::atomic::hidden_temp_file(dir, name).map_err(io_err)?;
-        let os_error = std::sync::Arc::new(std::sync::atomic::AtomicI32::new(0));
-        let file = SharedErrFile {
-            file: tmp.reopen().map_err(io_err)?,
-            os_error: os_error.clone(),
-        };
+        let file = OsErrorWriter::new(tmp.reopen().map_err(io_err)?);
+        let os_error = file.os_error.clone();
         let writer = new_writer(file)
             .with_key_value_metadata((!kv.is_empty()).then(|| KeyValueMetadata::from_static(kv)))
             .batched(like.schema())
@@ -225,12 +187,12 @@ impl PartWriter {
 
     /// The error of a failed write: the file system's (a full disk), if it refused one.
     fn failure(&self, error: PolarsError) -> ParquetError {
-        match self.os_error.load(std::sync::atomic::Ordering::SeqCst) {
-            0 => ParquetError::Polars {
+        match os_error_of(&self.os_error) {
+            None => ParquetError::Polars {
                 path: self.path.clone(),
                 error,
             },
-            code => ParquetError::Io {
+            Some(code) => ParquetError::Io {
                 path: self.path.clone(),
                 error: io::Error::from_raw_os_error(code),
             },
@@ -351,24 +313,48 @@ fn key_values(
 }
 
 /// Passes writes through to `inner`, remembering the first operating-system error (polars
-/// reports a failed write as a Parquet error whose text only mentions it).
-struct OsErrorWriter<'a> {
-    inner: &'a mut File,
-    os_error: Option<i32>,
+/// reports a failed write as a Parquet error whose text only mentions it), in a cell the
+/// owner can read even when polars keeps the writer ([`PartWriter`]).
+struct OsErrorWriter<W> {
+    inner: W,
+    /// The first error's errno, 0 while there is none.
+    os_error: std::sync::Arc<std::sync::atomic::AtomicI32>,
 }
 
-impl OsErrorWriter<'_> {
-    fn note<T>(&mut self, r: io::Result<T>) -> io::Result<T> {
+/// The errno in `cell`, if an error was recorded.
+fn os_error_of(cell: &std::sync::atomic::AtomicI32) -> Option<i32> {
+    match cell.load(std::sync::atomic::Ordering::SeqCst) {
+        0 => None,
+        code => Some(code),
+    }
+}
+
+impl<W> OsErrorWriter<W> {
+    fn new(inner: W) -> Self {
+        OsErrorWriter {
+            inner,
+            os_error: std::sync::Arc::new(std::sync::atomic::AtomicI32::new(0)),
+        }
+    }
+
+    fn os_error(&self) -> Option<i32> {
+        os_error_of(&self.os_error)
+    }
+
+    fn note<T>(&self, r: io::Result<T>) -> io::Result<T> {
+        use std::sync::atomic::Ordering;
         if let Err(e) = &r
-            && self.os_error.is_none()
+            && let Some(code) = e.raw_os_error()
         {
-            self.os_error = e.raw_os_error();
+            let _ = self
+                .os_error
+                .compare_exchange(0, code, Ordering::SeqCst, Ordering::SeqCst);
         }
         r
     }
 }
 
-impl io::Write for OsErrorWriter<'_> {
+impl<W: io::Write> io::Write for OsErrorWriter<W> {
     fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
         let r = self.inner.write(buf);
         self.note(r)
