@@ -262,16 +262,22 @@ pub fn execute_receptance_batch(
             results[0].values[0][0].re = f64::NAN;
         }
         let labelled: Vec<(String, &_)> = results.iter().map(|r| (case.id.clone(), r)).collect();
-        let df = receptance_rows("case_id", &labelled).map_err(|e| match e {
-            crate::output::tables::TableError::NonFinite(m) => CaseError::NonFinite(m),
-            other => CaseError::Solve(other.to_string()),
-        });
+        let df = receptance_rows("case_id", &labelled).map_err(table_error);
         outs[i] = Some(df.map(|df| CaseOutput {
             tables: vec![("receptance", df, RECEPTANCE_UNITS)],
             written: Vec::new(),
         }));
     }
     (outs.into_iter().map(|o| o.expect("set")).collect(), stats)
+}
+
+/// A case's error for a table that could not be made: non-finite results, or another
+/// failure of the solve's output.
+fn table_error(e: crate::output::tables::TableError) -> CaseError {
+    match e {
+        crate::output::tables::TableError::NonFinite(m) => CaseError::NonFinite(m),
+        other => CaseError::Solve(other.to_string()),
+    }
 }
 
 /// The observer of a time case: the streamed MCAP log (if any), the progress, and the
@@ -363,11 +369,7 @@ impl<'a> EnvelopePart<'a> {
             let end = row.is_none();
             chunk.extend(row);
             if chunk.len() == crate::solve::time::ENVELOPE_CHUNK || (end && !chunk.is_empty()) {
-                let df =
-                    time_tables::envelope_frame(self.case_id, &chunk).map_err(|e| match e {
-                        crate::output::tables::TableError::NonFinite(m) => CaseError::NonFinite(m),
-                        other => CaseError::Solve(other.to_string()),
-                    })?;
+                let df = time_tables::envelope_frame(self.case_id, &chunk).map_err(table_error)?;
                 part.write(&df).map_err(pq)?;
                 chunk.clear();
             }
@@ -507,16 +509,12 @@ fn time_output(
     if fault == Some(Fault::NonFinite) {
         r.summary.maxima[0].poison();
     }
-    let non_finite = |e| match e {
-        crate::output::tables::TableError::NonFinite(m) => CaseError::NonFinite(m),
-        other => CaseError::Solve(other.to_string()),
-    };
     // The tables first: a case whose results are not finite keeps no log (dropping the
     // unfinished log removes its temporary file).
-    let maxima = time_tables::maxima_row(&case.id, &r).map_err(non_finite)?;
-    let psd = time_tables::psd_rows(&case.id, &r).map_err(non_finite)?;
-    let rest = time_tables::envelope_rows(&case.id, &r).map_err(non_finite)?;
-    let sections = time_tables::section_rows(&case.id, &r).map_err(non_finite)?;
+    let maxima = time_tables::maxima_row(&case.id, &r).map_err(table_error)?;
+    let psd = time_tables::psd_rows(&case.id, &r).map_err(table_error)?;
+    let rest = time_tables::envelope_rows(&case.id, &r).map_err(table_error)?;
+    let sections = time_tables::section_rows(&case.id, &r).map_err(table_error)?;
     // The envelope: the rows still in the result after those written while the case ran,
     // or, if none were, the whole table as the other tables are written.
     let mut tables = vec![
