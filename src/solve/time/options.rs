@@ -135,7 +135,11 @@ pub const RAIL_MESH_16_EXCITATION: f64 = 600.0;
 /// acceleration (+4.1 %); with short waves (0.01 m, 5.6 kHz) 16 is 2.0–2.7 % off in P
 /// and Q and 32 within 1.9 % in every maximum but the rigid model's unfiltered rail
 /// acceleration over the sleeper (−2.01 %; a quantity that converges erratically, −2.3 %
-/// with 16). 64 is not chosen: at Δt = 1e-4 s Houbolt
+/// with 16). Against 128 (added later to check 64): with short waves 32 is within 1.0 % in
+/// P and every vertical acceleration but that one (−4.9 %; it rises with every refinement,
+/// as the german-low rail accelerations do), while the lateral maxima move by ~5 % from 64
+/// to 128 after agreeing within 1 % from 4 to 32, so 128 is no reference for them (cause
+/// not established). 64 is not chosen: at Δt = 1e-4 s Houbolt
 /// damps the band where 32 and 64 differ (ξ = 0.17 at 2 kHz, 0.26 at 3 kHz), and a step
 /// costs 1.5–2.2× that of 32 (docs/performance.md).
 pub fn default_rail_elements_per_bay(excitation_hz: f64) -> usize {
