@@ -5,13 +5,14 @@
 #[path = "common/cli.rs"]
 mod cli;
 
+use ballast::fem::dofmap::Side;
 use ballast::model::params::TrackParams;
 use ballast::model::track::TrackModel;
 use ballast::output::parquet::read_parquet;
 use ballast::runner::{Unit, batches};
 use ballast::solve::time::options::Scheme;
 use ballast::solve::time::scheme::Coefficients;
-use ballast::solve::time::track::{BatchBuffer, EffectiveFactor};
+use ballast::solve::time::track::{BatchBuffer, EffectiveFactor, LocalFlexibility, RailGeometry};
 use ballast::study::Study;
 use polars::prelude::DataFrame;
 use std::collections::BTreeMap;
@@ -30,6 +31,68 @@ fn vector(n: usize, seed: u64) -> Vec<f64> {
             ((s >> 11) as f64 / (1u64 << 53) as f64) - 0.5
         })
         .collect()
+}
+
+/// The free head displacements from the windowed K̂⁻¹ columns (the contact iteration's
+/// start) against the exact solve: `row · (K̂⁻¹ r)` at the point, for points in several
+/// bays (the window moved there by the track's periodicity) on both rails; the columns
+/// beyond ±8 bays that the window drops decay like e^(−x/0.37 m) (the rail's axial decay
+/// length at Δt = 1e-4 s, docs of `WINDOW_BAYS`), so the difference is of the order of
+/// e^(−4.8/0.37) ≈ 2.3e-6 of the value at most (the tolerance: 10× that; a wrong column or
+/// row gives O(1)). And several right-hand sides at once
+/// (blocks of 4 and a remainder) give each exactly the bits of its own, whatever the others.
+#[test]
+fn windowed_free_heads_match_the_exact_solve_and_do_not_depend_on_the_batch() {
+    let mut p = TrackParams::default();
+    p.layout.sleepers = 40;
+    p.layout.rail_elements_per_bay = 4;
+    p.sleeper.kind = "beam".parse().unwrap();
+    let model = TrackModel::build(&p).unwrap();
+    let coef = Coefficients::new(Scheme::Houbolt, 1e-4);
+    let f = EffectiveFactor::new(&model, coef).unwrap();
+    let geo = RailGeometry::new(&model);
+    let flex = LocalFlexibility::new(&model, &geo, &f);
+    let n = f.n();
+    let mut scratch = f.scratch(1);
+    let rs: Vec<Vec<f64>> = (0..9).map(|s| vector(n, 100 + s as u64)).collect();
+    let s = p.layout.spacing;
+    let tol = 10.0 * (-8.0 * s / 0.37f64).exp();
+    let mut checked = 0;
+    for x in [12.3 * s, 19.55 * s, 20.0 * s, 26.9 * s] {
+        for side in Side::BOTH {
+            let pt = geo.point(side, x);
+            let alone: Vec<[f64; 3]> = rs
+                .iter()
+                .map(|r| flex.free_head(&pt, r).expect("inside the window"))
+                .collect();
+            for (r, u) in rs.iter().zip(&alone).take(3) {
+                let mut xr = r.clone();
+                f.solve_vec(&mut xr, &mut scratch);
+                let exact = pt.eval(&xr);
+                let scale = exact.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                assert!(scale > 0.0);
+                for d in 0..3 {
+                    assert!(
+                        (u[d] - exact[d]).abs() <= tol * scale,
+                        "x = {x}, {side:?}, dof {d}: windowed {} exact {}",
+                        u[d],
+                        exact[d]
+                    );
+                }
+                checked += 1;
+            }
+            for k in 1..=rs.len() {
+                let order: Vec<usize> = (0..k).map(|i| (i * 5 + k) % rs.len()).collect();
+                let views: Vec<&[f64]> = order.iter().map(|&i| rs[i].as_slice()).collect();
+                let mut out = vec![[0.0; 3]; k];
+                assert!(flex.free_heads(&pt, &views, &mut out));
+                for (o, &i) in out.iter().zip(&order) {
+                    assert_eq!(o.map(f64::to_bits), alone[i].map(f64::to_bits), "k = {k}");
+                }
+            }
+        }
+    }
+    assert_eq!(checked, 4 * 2 * 3);
 }
 
 /// The interleaved kernel gives every column exactly the bits of faer's own solve of it

@@ -54,6 +54,7 @@ pub mod run;
 pub mod scheme;
 pub mod sections;
 pub mod signals;
+mod simd;
 pub mod stream;
 pub mod track;
 pub mod vehicle;

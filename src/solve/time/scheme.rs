@@ -101,23 +101,48 @@ impl History {
         }
     }
 
-    /// Fills `a_h`, `v_h` for every DOF.
+    /// Fills `a_h`, `v_h` for every DOF: [`Self::predictor`]'s operations, in its order (the
+    /// same bits), with the scheme chosen once per call rather than per DOF so that the loop
+    /// vectorises (a time step of a track case reads these vectors once each).
+    #[inline(always)]
     pub fn predictors(&self, a_h: &mut [f64], v_h: &mut [f64]) {
-        for i in 0..self.x.len() {
-            (a_h[i], v_h[i]) = self.predictor(i);
+        let dt = self.c.dt;
+        let n = self.x.len();
+        let (a_h, v_h) = (&mut a_h[..n], &mut v_h[..n]);
+        match self.c.scheme {
+            Scheme::Houbolt => {
+                let (x, x1, x2) = (&self.x[..n], &self.x1[..n], &self.x2[..n]);
+                for i in 0..n {
+                    a_h[i] = (-5.0 * x[i] + 4.0 * x1[i] - x2[i]) / (dt * dt);
+                    v_h[i] = (-18.0 * x[i] + 9.0 * x1[i] - 2.0 * x2[i]) / (6.0 * dt);
+                }
+            }
+            Scheme::Newmark => {
+                let (x, v, a) = (&self.x[..n], &self.v[..n], &self.a[..n]);
+                for i in 0..n {
+                    a_h[i] = -4.0 * x[i] / (dt * dt) - 4.0 * v[i] / dt - a[i];
+                    v_h[i] = -2.0 * x[i] / dt - v[i];
+                }
+            }
         }
     }
 
     /// As [`Self::advance`], with the predictors `a_h`, `v_h` of this step already computed
     /// by [`Self::predictors`] (saves recomputing them).
+    /// The displacements move down the history by swapping the vectors (x₂ ← x₁ ← x₀, the
+    /// oldest becoming the new x₀'s storage), not by copying them.
     pub fn advance_with(&mut self, x_new: &[f64], a_h: &[f64], v_h: &[f64]) {
         let c = self.c;
-        for (i, &xn) in x_new.iter().enumerate() {
-            self.a[i] = c.alpha * xn + a_h[i];
-            self.v[i] = c.gamma * xn + v_h[i];
-            self.x2[i] = self.x1[i];
-            self.x1[i] = self.x[i];
-            self.x[i] = xn;
+        let n = self.x.len();
+        let (x_new, a_h, v_h) = (&x_new[..n], &a_h[..n], &v_h[..n]);
+        std::mem::swap(&mut self.x2, &mut self.x1);
+        std::mem::swap(&mut self.x1, &mut self.x);
+        let (x, v, a) = (&mut self.x[..n], &mut self.v[..n], &mut self.a[..n]);
+        for i in 0..n {
+            let xn = x_new[i];
+            a[i] = c.alpha * xn + a_h[i];
+            v[i] = c.gamma * xn + v_h[i];
+            x[i] = xn;
         }
     }
 

@@ -24,6 +24,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::scheme::{Coefficients, History};
+use super::simd;
 use crate::fem::dofmap::Side;
 use crate::fem::elements::timoshenko::{self, Shape6x12};
 use crate::model::track::TrackModel;
@@ -207,13 +208,17 @@ impl EffectiveFactor {
     /// interleaved kernel (type docs): passes of up to [`MAX_INTERLEAVE`] columns, each
     /// column's result bit-identical to a solve of it alone.
     pub fn solve_columns(&self, cols: &mut [&mut [f64]], buf: &mut BatchBuffer) {
-        for chunk in cols.chunks_mut(MAX_INTERLEAVE) {
-            interleave!(self.interleaved, chunk, buf);
-        }
+        simd::kernel!(Solve<'a, 'b> { f: &'a EffectiveFactor, cols: &'a mut [&'b mut [f64]], buf: &'a mut BatchBuffer } => {
+            for chunk in cols.chunks_mut(MAX_INTERLEAVE) {
+                interleave!(f.interleaved, chunk, buf);
+            }
+        });
+        simd::dispatch(Solve { f: self, cols, buf });
     }
 
     /// The kernel for exactly `K` columns: gather (permuted) into rows of K, forward and
     /// backward substitution with faer's per-column arithmetic, scatter back.
+    #[inline(always)]
     fn interleaved<const K: usize>(&self, cols: &mut [&mut [f64]], buf: &mut BatchBuffer) {
         let n = self.n;
         debug_assert_eq!(cols.len(), K);
@@ -440,11 +445,22 @@ struct Window {
     bay: usize,
     /// Bays of the track (sleepers); bays 0 … sleepers − 2 have the constant stride.
     bays: usize,
-    /// Row-major: entry i of column c (table order) at `cols[i·ncols + c]`, so that the 12
-    /// columns of one element (contiguous in table order) are contiguous for each i.
+    /// Node-major: the 6 columns (table order) of node `n` at rows `i` of the window at
+    /// `cols[(n·len + i)·6 + d]`, so that an element's columns are two sequential streams of
+    /// 6 entries a row (a window row is read whole by [`LocalFlexibility::free_heads`]).
     cols: Vec<f64>,
-    /// Columns (table order).
-    ncols: usize,
+}
+
+impl Window {
+    /// The window's rows of node `n`'s 6 columns (table order), row-major.
+    fn node_block(&self, n: usize) -> &[f64] {
+        &self.cols[n * self.len * 6..(n + 1) * self.len * 6]
+    }
+
+    /// Entry `i` of column `c` (table order).
+    fn at(&self, i: usize, c: usize) -> f64 {
+        self.cols[((c / 6) * self.len + i) * 6 + c % 6]
+    }
 }
 
 impl LocalFlexibility {
@@ -481,8 +497,10 @@ impl LocalFlexibility {
             let lo = (bay - w) * stride;
             let len = (2 * w + 1) * stride;
             let mut cols = Vec::with_capacity(m * len);
-            for i in lo..lo + len {
-                cols.extend((0..m).map(|j| b[(i, j)]));
+            for node in 0..m / 6 {
+                for i in lo..lo + len {
+                    cols.extend((0..6).map(|d| b[(i, node * 6 + d)]));
+                }
             }
             Window {
                 stride,
@@ -491,7 +509,6 @@ impl LocalFlexibility {
                 bay,
                 bays: ns,
                 cols,
-                ncols: m,
             }
         });
         Self {
@@ -525,34 +542,44 @@ impl LocalFlexibility {
         let k = p.elem % self.per_bay;
         let start = w.lo + bay * w.stride - w.bay * w.stride;
         let c0 = self.index(p.side, k, 0);
-        for (rs, out) in rs
-            .chunks(MAX_INTERLEAVE)
-            .zip(out.chunks_mut(MAX_INTERLEAVE))
-        {
-            let mut q = [[0.0f64; 12]; MAX_INTERLEAVE];
-            let q = &mut q[..rs.len()];
-            for i in 0..w.len {
-                let z: &[f64; 12] = (&w.cols[i * w.ncols + c0..i * w.ncols + c0 + 12])
-                    .try_into()
-                    .unwrap();
-                for (qm, r) in q.iter_mut().zip(rs) {
-                    let ri = r[start + i];
-                    for c in 0..12 {
-                        qm[c] += z[c] * ri;
-                    }
-                }
-            }
-            for (qm, o) in q.iter().zip(out.iter_mut()) {
-                let mut u = [0.0; 3];
-                for (i, &qi) in qm.iter().enumerate() {
-                    for (r_, ur) in u.iter_mut().enumerate() {
-                        *ur += p.row[(r_, i)] * qi;
-                    }
-                }
-                *o = u;
+        simd::kernel!(Heads<'a, 'b> { w: &'a Window, p: &'a RailPoint, start: usize, c0: usize, rs: &'a [&'b [f64]], out: &'a mut [[f64; 3]] } => {
+            LocalFlexibility::windowed_heads(w, p, start, c0, rs, out)
+        });
+        simd::dispatch(Heads {
+            w,
+            p,
+            start,
+            c0,
+            rs,
+            out,
+        });
+        true
+    }
+
+    /// The kernel of [`Self::free_heads`]: the members in blocks of [`HEADS_BLOCK`], each
+    /// block one pass over the element's two node blocks of the window with its
+    /// accumulators in registers. Every member's sums are taken over the window in order,
+    /// as for a member alone (the same bits whatever the block).
+    #[inline(always)]
+    fn windowed_heads(
+        w: &Window,
+        p: &RailPoint,
+        start: usize,
+        c0: usize,
+        rs: &[&[f64]],
+        out: &mut [[f64; 3]],
+    ) {
+        debug_assert_eq!(c0 % 6, 0);
+        let (na, nb) = (w.node_block(c0 / 6), w.node_block(c0 / 6 + 1));
+        for (rs, out) in rs.chunks(HEADS_BLOCK).zip(out.chunks_mut(HEADS_BLOCK)) {
+            match rs.len() {
+                1 => heads_block::<1>(na, nb, start, rs, p, out),
+                2 => heads_block::<2>(na, nb, start, rs, p, out),
+                3 => heads_block::<3>(na, nb, start, rs, p, out),
+                4 => heads_block::<4>(na, nb, start, rs, p, out),
+                _ => unreachable!("blocks of at most HEADS_BLOCK"),
             }
         }
-        true
     }
 
     /// Table row of (side, node offset in the reference bay, DOF).
@@ -576,9 +603,8 @@ impl LocalFlexibility {
                 if b.dofs.iter().all(|&d| d >= start && d < start + w.len) {
                     let c0 = self.index(a.side, k, 0);
                     for j in 0..12 {
-                        let row = (b.dofs[j] - start) * w.ncols + c0;
                         for i in 0..12 {
-                            z[(i, j)] = w.cols[row + i];
+                            z[(i, j)] = w.at(b.dofs[j] - start, c0 + i);
                         }
                     }
                     return a.row * z * b.row.transpose();
@@ -595,6 +621,45 @@ impl LocalFlexibility {
             }
         }
         a.row * z * b.row.transpose()
+    }
+}
+
+/// Members [`LocalFlexibility::free_heads`] accumulates in registers at once: 4 × 12
+/// accumulators and one row of 12 window entries fill AVX2's 16 registers.
+const HEADS_BLOCK: usize = 4;
+
+/// [`LocalFlexibility::windowed_heads`] for `B` members: `q_m = Zᵀ r_m` over the window
+/// (`na`, `nb`: the window's rows of the element's two nodes, 6 entries each), then
+/// `row · q_m`.
+#[inline(always)]
+fn heads_block<const B: usize>(
+    na: &[f64],
+    nb: &[f64],
+    start: usize,
+    rs: &[&[f64]],
+    p: &RailPoint,
+    out: &mut [[f64; 3]],
+) {
+    let len = na.len() / 6;
+    let r: [&[f64]; B] = std::array::from_fn(|m| &rs[m][start..start + len]);
+    let mut q = [[0.0f64; 12]; B];
+    for (i, (za, zb)) in na.chunks_exact(6).zip(nb.chunks_exact(6)).enumerate() {
+        let z: [f64; 12] = std::array::from_fn(|c| if c < 6 { za[c] } else { zb[c - 6] });
+        for m in 0..B {
+            let ri = r[m][i];
+            for c in 0..12 {
+                q[m][c] += z[c] * ri;
+            }
+        }
+    }
+    for (qm, o) in q.iter().zip(out.iter_mut()) {
+        let mut u = [0.0; 3];
+        for (i, &qi) in qm.iter().enumerate() {
+            for (r_, ur) in u.iter_mut().enumerate() {
+                *ur += p.row[(r_, i)] * qi;
+            }
+        }
+        *o = u;
     }
 }
 
@@ -630,6 +695,7 @@ impl LowerCsc {
 
     /// `y −= A x` for `K` interleaved vectors (entry i of vector c at `i·K + c`), with
     /// [`Self::sub_mul`]'s operations in its order for each of them: the same bits.
+    #[inline(always)]
     fn sub_mul_k<const K: usize>(&self, x: &[f64], y: &mut [f64]) {
         let n = self.col_ptr.len() - 1;
         for j in 0..n {
@@ -750,11 +816,19 @@ impl TrackSystem {
     /// [`MAX_INTERLEAVE`]), so each stored entry is loaded once per pass; every state's
     /// `rhs_hist` bit-identical to its own [`Self::prepare`].
     pub fn prepare_states(&self, states: &mut [&mut TrackState], buf: &mut HistoryBuffer) {
-        for chunk in states.chunks_mut(MAX_INTERLEAVE) {
-            interleave!(self.prepare_k, chunk, buf);
-        }
+        simd::kernel!(Prepare<'a, 'b> { sys: &'a TrackSystem, states: &'a mut [&'b mut TrackState], buf: &'a mut HistoryBuffer } => {
+            for chunk in states.chunks_mut(MAX_INTERLEAVE) {
+                interleave!(sys.prepare_k, chunk, buf);
+            }
+        });
+        simd::dispatch(Prepare {
+            sys: self,
+            states,
+            buf,
+        });
     }
 
+    #[inline(always)]
     fn prepare_k<const K: usize>(&self, states: &mut [&mut TrackState], buf: &mut HistoryBuffer) {
         let n = states[0].work.len();
         for b in [&mut buf.a, &mut buf.v, &mut buf.y] {
@@ -767,19 +841,37 @@ impl TrackSystem {
             &mut buf.v[..n * K],
             &mut buf.y[..n * K],
         );
-        for (c, st) in states.iter_mut().enumerate() {
+        for st in states.iter_mut() {
+            let st = &mut **st;
             st.hist.predictors(&mut st.a_h, &mut st.v_h);
-            for i in 0..n {
-                xa[i * K + c] = st.a_h[i];
-                xv[i * K + c] = st.v_h[i];
+        }
+        // The transposes run along the interleaved arrays (row i of K at a time), so each
+        // is one sequential pass and K sequential streams, not K strided passes. (Computing
+        // the predictors inside this loop was slower: their divisions no longer vectorise.)
+        {
+            let ah: [&[f64]; K] = std::array::from_fn(|c| &states[c].a_h[..n]);
+            let vh: [&[f64]; K] = std::array::from_fn(|c| &states[c].v_h[..n]);
+            for (i, (ra, rv)) in xa
+                .chunks_exact_mut(K)
+                .zip(xv.chunks_exact_mut(K))
+                .enumerate()
+            {
+                for c in 0..K {
+                    ra[c] = ah[c][i];
+                    rv[c] = vh[c][i];
+                }
             }
         }
         y.iter_mut().for_each(|v| *v = 0.0);
         self.m.sub_mul_k::<K>(xa, y);
         self.c.sub_mul_k::<K>(xv, y);
-        for (c, st) in states.iter_mut().enumerate() {
-            for i in 0..n {
-                st.rhs_hist[i] = y[i * K + c];
+        let out: [&mut [f64]; K] = {
+            let mut it = states.iter_mut();
+            std::array::from_fn(|_| &mut it.next().expect("K states").rhs_hist[..n])
+        };
+        for (i, row) in y.chunks_exact(K).enumerate() {
+            for c in 0..K {
+                out[c][i] = row[c];
             }
         }
     }
