@@ -28,6 +28,7 @@
 //! would otherwise dominate the raw rail acceleration of the sleepers out there, see
 //! docs/performance.md).
 
+use super::scheme::Field;
 use super::stream::LowpassBank;
 use crate::fem::dofmap::Side;
 use crate::model::track::TrackModel;
@@ -186,13 +187,19 @@ impl BayPoints {
     /// The values of sleeper `i` of `model` for displacement `x` and acceleration `a`:
     /// point p's [vertical, lateral displacement, vertical, lateral acceleration] at
     /// `4p …`. A sleeper without a mid-span after it (the last) gives 0 there.
-    pub fn values(&self, model: &TrackModel, i: usize, x: &[f64], a: &[f64]) -> [f64; 28] {
+    pub fn values<A: Field + ?Sized>(
+        &self,
+        model: &TrackModel,
+        i: usize,
+        x: &[f64],
+        a: &A,
+    ) -> [f64; 28] {
         let mut v = [0.0; POINTS * PER_POINT];
         let put = |v: &mut [f64; 28], p: usize, dz: usize, dy: usize| {
             v[4 * p] = x[dz];
             v[4 * p + 1] = x[dy];
-            v[4 * p + 2] = a[dz];
-            v[4 * p + 3] = a[dy];
+            v[4 * p + 2] = a.at(dz);
+            v[4 * p + 3] = a.at(dy);
         };
         let last = i + 1 >= model.params.layout.sleepers;
         for side in Side::BOTH {
@@ -206,15 +213,15 @@ impl BayPoints {
             }
         }
         let first = model.sleeper_dof[i];
-        let combo = |c: &[(usize, f64)], y: &[f64]| -> f64 {
-            c.iter().map(|&(j, w)| w * y[first + j]).sum()
-        };
+        fn combo<Y: Field + ?Sized>(c: &[(usize, f64)], first: usize, y: &Y) -> f64 {
+            c.iter().map(|&(j, w)| w * y.at(first + j)).sum()
+        }
         for d in 0..2 {
-            v[16 + d] = combo(&self.centroid[d], x);
-            v[16 + 2 + d] = combo(&self.centroid[d], a);
+            v[16 + d] = combo(&self.centroid[d], first, x);
+            v[16 + 2 + d] = combo(&self.centroid[d], first, a);
             for s in 0..2 {
-                v[20 + 4 * s + d] = combo(&self.seat[s][d], x);
-                v[20 + 4 * s + 2 + d] = combo(&self.seat[s][d], a);
+                v[20 + 4 * s + d] = combo(&self.seat[s][d], first, x);
+                v[20 + 4 * s + 2 + d] = combo(&self.seat[s][d], first, a);
             }
         }
         v
@@ -375,13 +382,13 @@ impl Envelope {
     /// first sleeper is absolute sleeper `first`; the wheels at `wheel_x` (m along the
     /// track) with loads `p` and lateral forces `q`.
     #[allow(clippy::too_many_arguments)]
-    pub fn update(
+    pub fn update<A: Field + ?Sized>(
         &mut self,
         model: &TrackModel,
         first: i64,
         step: usize,
         x: &[f64],
-        a: &[f64],
+        a: &A,
         wheel_x: &[f64; 8],
         p: &[f64; 8],
         q: &[f64; 8],

@@ -899,7 +899,7 @@ impl<'a> CaseRun<'a> {
     fn record(&mut self, n: usize) {
         let model = &self.shared.model;
         let plan = &self.plan;
-        let (x, a) = (&self.trk.hist.x, &self.trk.hist.a);
+        let (x, a) = (&self.trk.hist.x, self.trk.acceleration());
         let raw = &mut self.raw;
         // The probe recorded now, if it is in the track model (at rest before it enters,
         // dropped after it leaves: 0).
@@ -908,7 +908,7 @@ impl<'a> CaseRun<'a> {
         let v = self
             .win
             .index_of(j)
-            .map_or([0.0; 28], |i| self.env.points().values(model, i, x, a));
+            .map_or([0.0; 28], |i| self.env.points().values(model, i, x, &a));
         // Left rail over the sleeper, left rail at the mid-span after it, centroid, left seat.
         for (g, p) in [0usize, 2, 4, 5].into_iter().enumerate() {
             for q in 0..4 {
@@ -935,7 +935,7 @@ impl<'a> CaseRun<'a> {
         raw[idx::CAR] = self.vst.hist.a[2];
         raw[idx::CAR + 1] = self.vst.hist.a[1];
         self.env
-            .update(model, self.win.first, n, x, a, &self.xs, &p, &q);
+            .update(model, self.win.first, n, x, &a, &self.xs, &p, &q);
     }
 
     /// Pushes the current record through the pipeline to the sections and the observer.

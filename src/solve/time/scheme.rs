@@ -59,10 +59,52 @@ pub struct History {
     pub x: Vec<f64>,
     x1: Vec<f64>,
     x2: Vec<f64>,
-    /// Velocity at the current step.
+    /// Velocity at the current step (after [`Self::advance`]; after
+    /// [`Self::advance_with`] only for Newmark).
     pub v: Vec<f64>,
-    /// Acceleration at the current step.
+    /// Acceleration at the current step (after [`Self::advance`]; after
+    /// [`Self::advance_with`] only for Newmark: [`Acceleration`] gives it for either).
     pub a: Vec<f64>,
+}
+
+/// DOF values read one entry at a time: a stored vector, or one computed on demand.
+pub trait Field {
+    /// The value at DOF `i`.
+    fn at(&self, i: usize) -> f64;
+}
+
+impl Field for [f64] {
+    #[inline]
+    fn at(&self, i: usize) -> f64 {
+        self[i]
+    }
+}
+
+impl Field for Vec<f64> {
+    #[inline]
+    fn at(&self, i: usize) -> f64 {
+        self[i]
+    }
+}
+
+/// The acceleration of the step just accepted by [`History::advance_with`], computed where
+/// it is read: `α x + a_h` with that step's displacements and acceleration predictor (the
+/// operations [`History::advance`] uses, so the same bits as a stored vector).
+#[derive(Debug, Clone, Copy)]
+pub struct Acceleration<'a> {
+    /// The step's displacements.
+    pub x: &'a [f64],
+    /// The step's acceleration predictor.
+    pub a_h: &'a [f64],
+    /// The scheme's α.
+    pub alpha: f64,
+}
+
+impl Field for Acceleration<'_> {
+    #[inline]
+    fn at(&self, i: usize) -> f64 {
+        self.alpha * self.x[i] + self.a_h[i]
+    }
 }
 
 impl History {
@@ -128,22 +170,31 @@ impl History {
     }
 
     /// As [`Self::advance`], with the predictors `a_h`, `v_h` of this step already computed
-    /// by [`Self::predictors`] (saves recomputing them).
-    /// The displacements move down the history by swapping the vectors (x₂ ← x₁ ← x₀, the
-    /// oldest becoming the new x₀'s storage), not by copying them.
-    pub fn advance_with(&mut self, x_new: &[f64], a_h: &[f64], v_h: &[f64]) {
+    /// by [`Self::predictors`] (saves recomputing them), taking `x_new`'s storage: the
+    /// displacements move down the history by swapping the vectors (x₂ ← x₁ ← x₀ ← x_new,
+    /// the oldest becoming `x_new`'s storage, whose values are then stale), not by copying.
+    ///
+    /// Houbolt's predictors read only the displacements, so for it the velocity and the
+    /// acceleration are not formed here (that pass over every DOF was a tenth of a lock-step
+    /// case's time): `v` and `a` stay as they were, and the acceleration of the step is
+    /// `α x + a_h`, evaluated where it is read ([`Acceleration`], the same operations and
+    /// bits as forming it here). Newmark's predictors need both, so it forms them.
+    pub fn advance_with(&mut self, x_new: &mut Vec<f64>, a_h: &[f64], v_h: &[f64]) {
         let c = self.c;
         let n = self.x.len();
-        let (x_new, a_h, v_h) = (&x_new[..n], &a_h[..n], &v_h[..n]);
+        assert_eq!(x_new.len(), n, "the new displacements' length");
+        if c.scheme == Scheme::Newmark {
+            let (x_new, a_h, v_h) = (&x_new[..n], &a_h[..n], &v_h[..n]);
+            let (v, a) = (&mut self.v[..n], &mut self.a[..n]);
+            for i in 0..n {
+                let xn = x_new[i];
+                a[i] = c.alpha * xn + a_h[i];
+                v[i] = c.gamma * xn + v_h[i];
+            }
+        }
         std::mem::swap(&mut self.x2, &mut self.x1);
         std::mem::swap(&mut self.x1, &mut self.x);
-        let (x, v, a) = (&mut self.x[..n], &mut self.v[..n], &mut self.a[..n]);
-        for i in 0..n {
-            let xn = x_new[i];
-            a[i] = c.alpha * xn + a_h[i];
-            v[i] = c.gamma * xn + v_h[i];
-            x[i] = xn;
-        }
+        std::mem::swap(&mut self.x, x_new);
     }
 
     /// Moves every history vector (x, the earlier displacements, v, a) by the index map
@@ -348,6 +399,40 @@ mod tests {
                 (seen[i].1 - xi).abs() < 0.001 && (seen[i].2 - el).abs() < 0.005,
                 "{seen:?}"
             );
+        }
+    }
+
+    /// `advance_with` (swapped storage; Houbolt forms no v, a) and its on-demand
+    /// [`Acceleration`] give bit for bit what `advance` stores, for both schemes, over steps
+    /// of an arbitrary forced sequence (so that the outputs did not change with it).
+    #[test]
+    fn advance_with_matches_advance_bit_for_bit() {
+        for scheme in [Scheme::Houbolt, Scheme::Newmark] {
+            let c = Coefficients::new(scheme, 1e-4);
+            let x0 = [1e-3, -2e-4, 5e-5];
+            let (mut a, mut b) = (History::at_rest(c, &x0), History::at_rest(c, &x0));
+            let (mut ah, mut vh) = (vec![0.0; 3], vec![0.0; 3]);
+            for n in 1..=20 {
+                let x: Vec<f64> = (0..3)
+                    .map(|i| 1e-3 * ((n * (i + 2)) as f64 * 0.37).sin())
+                    .collect();
+                a.advance(&x);
+                b.predictors(&mut ah, &mut vh);
+                let mut work = x.clone();
+                b.advance_with(&mut work, &ah, &vh);
+                let acc = Acceleration {
+                    x: &b.x,
+                    a_h: &ah,
+                    alpha: c.alpha,
+                };
+                for i in 0..3 {
+                    assert_eq!(a.x[i].to_bits(), b.x[i].to_bits(), "{scheme:?} x");
+                    assert_eq!(a.a[i].to_bits(), acc.at(i).to_bits(), "{scheme:?} a");
+                    if scheme == Scheme::Newmark {
+                        assert_eq!(a.v[i].to_bits(), b.v[i].to_bits(), "{scheme:?} v");
+                    }
+                }
+            }
         }
     }
 }

@@ -104,6 +104,8 @@ pub struct LowpassBank {
     cap: usize,
     /// Forward state of each stream: two sections.
     fwd: Vec<[[f64; 2]; 2]>,
+    /// Backward state of each stream during [`Self::backward`] (scratch).
+    bwd: Vec<[[f64; 2]; 2]>,
     /// Forward outputs, ring: sample k of stream i at `(k % cap)·n + i`.
     z: Vec<f64>,
     count: usize,
@@ -132,6 +134,7 @@ impl LowpassBank {
             block,
             cap,
             fwd: vec![[[0.0; 2]; 2]; n],
+            bwd: vec![[[0.0; 2]; 2]; n],
             z: vec![0.0; cap * n],
             count: 0,
             emitted: 0,
@@ -216,10 +219,12 @@ impl LowpassBank {
     fn backward(&mut self, a: usize, e: usize, keep: usize, exact_end: bool) {
         let f = self.f.expect("a filter");
         let (n, cap) = (self.n, self.cap);
-        let (zbuf, out) = (&self.z, &mut self.out);
-        for i in 0..n {
-            let z = |k: usize| zbuf[(k % cap) * n + i];
-            let ze = z(e);
+        let (zbuf, out, bwd) = (&self.z, &mut self.out, &mut self.bwd);
+        // Sample by sample across the streams (each stream's arithmetic is the same as
+        // stream by stream, so the same bits): the ring is read row by row, one index
+        // computation a sample, and the streams' recursions are independent lanes.
+        let row = |k: usize| &zbuf[(k % cap) * n..(k % cap) * n + n];
+        for (i, (st, &ze)) in bwd.iter_mut().zip(row(e)).enumerate() {
             let mut s0 = if exact_end {
                 f[0].settled(ze)
             } else {
@@ -235,11 +240,20 @@ impl LowpassBank {
             if e < keep {
                 out[(e - a) * n + i] = y;
             }
-            for k in (a..e).rev() {
-                let w = f[0].run(&mut s0, z(k));
-                let y = f[1].run(&mut s1, w);
-                if k < keep {
-                    out[(k - a) * n + i] = y;
+            *st = [s0, s1];
+        }
+        for k in (a..e).rev() {
+            let z = row(k);
+            if k < keep {
+                let o = &mut out[(k - a) * n..(k - a) * n + n];
+                for ((st, &x), y) in bwd.iter_mut().zip(z).zip(o) {
+                    let w = f[0].run(&mut st[0], x);
+                    *y = f[1].run(&mut st[1], w);
+                }
+            } else {
+                for (st, &x) in bwd.iter_mut().zip(z) {
+                    let w = f[0].run(&mut st[0], x);
+                    f[1].run(&mut st[1], w);
                 }
             }
         }

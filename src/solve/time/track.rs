@@ -751,6 +751,8 @@ pub struct TrackState {
     a_h: Vec<f64>,
     v_h: Vec<f64>,
     buf: BatchBuffer,
+    /// A step has been accepted (before it, the state is at rest: zero acceleration).
+    accepted: bool,
 }
 
 impl TrackSystem {
@@ -773,6 +775,7 @@ impl TrackSystem {
             a_h: vec![0.0; n],
             v_h: vec![0.0; n],
             buf: BatchBuffer::default(),
+            accepted: false,
         }
     }
 
@@ -900,6 +903,26 @@ impl TrackState {
             ..
         } = self;
         hist.advance_with(work, a_h, v_h);
+        self.accepted = true;
+    }
+
+    /// The acceleration of the step last accepted (valid until the next step's history
+    /// right-hand side); zero at rest, before the first step.
+    pub fn acceleration(&self) -> super::scheme::Acceleration<'_> {
+        if self.accepted {
+            super::scheme::Acceleration {
+                x: &self.hist.x,
+                a_h: &self.a_h,
+                alpha: self.hist.coefficients().alpha,
+            }
+        } else {
+            // At rest: the history's own acceleration, zero (0·x + 0 = +0, as stored).
+            super::scheme::Acceleration {
+                x: &self.hist.x,
+                a_h: &self.hist.a,
+                alpha: 0.0,
+            }
+        }
     }
 }
 
