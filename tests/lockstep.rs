@@ -43,19 +43,13 @@ fn vector(n: usize, seed: u64) -> Vec<f64> {
 /// (blocks of 4 and a remainder) give each exactly the bits of its own, whatever the others.
 #[test]
 fn windowed_free_heads_match_the_exact_solve_and_do_not_depend_on_the_batch() {
-    let mut p = TrackParams::default();
-    p.layout.sleepers = 40;
-    p.layout.rail_elements_per_bay = 4;
-    p.sleeper.kind = "beam".parse().unwrap();
-    let model = TrackModel::build(&p).unwrap();
-    let coef = Coefficients::new(Scheme::Houbolt, 1e-4);
-    let f = EffectiveFactor::new(&model, coef).unwrap();
+    let (model, f) = beam_track(40);
     let geo = RailGeometry::new(&model);
     let flex = LocalFlexibility::new(&model, &geo, &f);
     let n = f.n();
     let mut scratch = f.scratch(1);
     let rs: Vec<Vec<f64>> = (0..9).map(|s| vector(n, 100 + s as u64)).collect();
-    let s = p.layout.spacing;
+    let s = model.params.layout.spacing;
     let tol = 10.0 * (-8.0 * s / 0.37f64).exp();
     let mut checked = 0;
     for x in [12.3 * s, 19.55 * s, 20.0 * s, 26.9 * s] {
@@ -95,6 +89,23 @@ fn windowed_free_heads_match_the_exact_solve_and_do_not_depend_on_the_batch() {
     assert_eq!(checked, 4 * 2 * 3);
 }
 
+/// The Houbolt coefficients at Δt = 1e-4 s of the tests' factors.
+fn houbolt() -> Coefficients {
+    Coefficients::new(Scheme::Houbolt, 1e-4)
+}
+
+/// A beam-sleeper track of `sleepers` with the coarse rail mesh (4 elements a bay, set so
+/// that the tests' cost does not follow the default) and its factor ([`houbolt`]).
+fn beam_track(sleepers: usize) -> (TrackModel, EffectiveFactor) {
+    let mut p = TrackParams::default();
+    p.layout.sleepers = sleepers;
+    p.layout.rail_elements_per_bay = 4;
+    p.sleeper.kind = "beam".parse().unwrap();
+    let model = TrackModel::build(&p).unwrap();
+    let f = EffectiveFactor::new(&model, houbolt()).unwrap();
+    (model, f)
+}
+
 /// The interleaved kernel gives every column exactly the bits of faer's own solve of it
 /// alone, for every batch width (1 … 11: one pass, a full pass of 8 and a remainder), and
 /// solves the system (residual at round-off). faer's simplicial solve is the independent
@@ -102,13 +113,7 @@ fn windowed_free_heads_match_the_exact_solve_and_do_not_depend_on_the_batch() {
 /// entry differs in the bits (or the values).
 #[test]
 fn interleaved_solve_is_bit_identical_to_faer_column_by_column() {
-    let mut p = TrackParams::default();
-    p.layout.sleepers = 12;
-    p.layout.rail_elements_per_bay = 4;
-    p.sleeper.kind = "beam".parse().unwrap();
-    let model = TrackModel::build(&p).unwrap();
-    let coef = Coefficients::new(Scheme::Houbolt, 1e-4);
-    let f = EffectiveFactor::new(&model, coef).unwrap();
+    let (model, f) = beam_track(12);
     let n = f.n();
     let mut scratch = f.scratch(1);
     let cols: Vec<Vec<f64>> = (0..11).map(|s| vector(n, s as u64 + 1)).collect();
@@ -127,7 +132,7 @@ fn interleaved_solve_is_bit_identical_to_faer_column_by_column() {
     let mut bmax: f64 = 0.0;
     for j in 0..n {
         for q in cp[j]..cp[j + 1] {
-            let v = coef.alpha * sys.m[q] + coef.gamma * sys.c[q] + sys.k[q];
+            let v = houbolt().alpha * sys.m[q] + houbolt().gamma * sys.c[q] + sys.k[q];
             r[ri[q]] -= v * alone[0][j];
         }
         bmax = bmax.max(cols[0][j].abs());
