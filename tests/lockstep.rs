@@ -130,9 +130,10 @@ fn interleaved_solve_is_bit_identical_to_faer_column_by_column() {
     let (cp, ri) = (sys.symbolic.col_ptr(), sys.symbolic.row_idx());
     let mut r = cols[0].clone();
     let mut bmax: f64 = 0.0;
+    let coef = houbolt();
     for j in 0..n {
         for q in cp[j]..cp[j + 1] {
-            let v = houbolt().alpha * sys.m[q] + houbolt().gamma * sys.c[q] + sys.k[q];
+            let v = coef.alpha * sys.m[q] + coef.gamma * sys.c[q] + sys.k[q];
             r[ri[q]] -= v * alone[0][j];
         }
         bmax = bmax.max(cols[0][j].abs());

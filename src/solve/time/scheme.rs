@@ -80,13 +80,6 @@ impl Field for [f64] {
     }
 }
 
-impl Field for Vec<f64> {
-    #[inline]
-    fn at(&self, i: usize) -> f64 {
-        self[i]
-    }
-}
-
 /// The acceleration of the step just accepted by [`History::advance_with`], computed where
 /// it is read: `α x + a_h` with that step's displacements and acceleration predictor (the
 /// operations [`History::advance`] uses, so the same bits as a stored vector).

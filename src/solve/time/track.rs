@@ -751,8 +751,6 @@ pub struct TrackState {
     a_h: Vec<f64>,
     v_h: Vec<f64>,
     buf: BatchBuffer,
-    /// A step has been accepted (before it, the state is at rest: zero acceleration).
-    accepted: bool,
 }
 
 impl TrackSystem {
@@ -772,10 +770,11 @@ impl TrackSystem {
             hist: History::at_rest(c, x0),
             rhs_hist: vec![0.0; n],
             work: vec![0.0; n],
-            a_h: vec![0.0; n],
+            // At rest the acceleration α x + a_h ([`TrackState::acceleration`]) is zero:
+            // α x₀ + (−α x₀) = +0 exactly. Every step's history right-hand side overwrites it.
+            a_h: x0.iter().map(|&x| -(c.alpha * x)).collect(),
             v_h: vec![0.0; n],
             buf: BatchBuffer::default(),
-            accepted: false,
         }
     }
 
@@ -903,25 +902,15 @@ impl TrackState {
             ..
         } = self;
         hist.advance_with(work, a_h, v_h);
-        self.accepted = true;
     }
 
     /// The acceleration of the step last accepted (valid until the next step's history
     /// right-hand side); zero at rest, before the first step.
     pub fn acceleration(&self) -> super::scheme::Acceleration<'_> {
-        if self.accepted {
-            super::scheme::Acceleration {
-                x: &self.hist.x,
-                a_h: &self.a_h,
-                alpha: self.hist.coefficients().alpha,
-            }
-        } else {
-            // At rest: the history's own acceleration, zero (0·x + 0 = +0, as stored).
-            super::scheme::Acceleration {
-                x: &self.hist.x,
-                a_h: &self.hist.a,
-                alpha: 0.0,
-            }
+        super::scheme::Acceleration {
+            x: &self.hist.x,
+            a_h: &self.a_h,
+            alpha: self.hist.coefficients().alpha,
         }
     }
 }
